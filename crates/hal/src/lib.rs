@@ -1,0 +1,1 @@
+//! walkertrack hal (being written).

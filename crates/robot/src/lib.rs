@@ -1,0 +1,1 @@
+//! walkertrack robot (being written).

@@ -1,0 +1,1 @@
+//! walkertrack sim (being written).
