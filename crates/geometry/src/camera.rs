@@ -126,8 +126,14 @@ mod tests {
         let c = CameraModel::centred(3, 3, 0.01).unwrap();
         let pose = Pose2::IDENTITY;
         // Right of centre is +x, above centre is +y.
-        assert_eq!(c.pixel_to_ground(&pose, Vec2::new(2.0, 1.0)), Vec2::new(0.01, 0.0));
-        assert_eq!(c.pixel_to_ground(&pose, Vec2::new(1.0, 0.0)), Vec2::new(0.0, 0.01));
+        assert_eq!(
+            c.pixel_to_ground(&pose, Vec2::new(2.0, 1.0)),
+            Vec2::new(0.01, 0.0)
+        );
+        assert_eq!(
+            c.pixel_to_ground(&pose, Vec2::new(1.0, 0.0)),
+            Vec2::new(0.0, 0.01)
+        );
         // A camera turned a quarter left sees image-right along ground +y.
         let turned = Pose2::new(1.0, 2.0, std::f64::consts::FRAC_PI_2);
         let g = c.pixel_to_ground(&turned, Vec2::new(2.0, 1.0));

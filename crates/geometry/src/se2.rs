@@ -113,9 +113,7 @@ mod tests {
     use std::f64::consts::{FRAC_PI_2, PI};
 
     fn close(a: &Pose2, b: &Pose2, tol: f64) -> bool {
-        (a.x - b.x).abs() < tol
-            && (a.y - b.y).abs() < tol
-            && wrap_angle(a.theta - b.theta).abs() < tol
+        (a.x - b.x).abs() < tol && (a.y - b.y).abs() < tol && wrap_angle(a.theta - b.theta).abs() < tol
     }
 
     #[test]
@@ -146,7 +144,12 @@ mod tests {
 
     #[test]
     fn exp_log_round_trip() {
-        for &(x, y, th) in &[(1.0, 0.0, 0.0), (0.2, -0.4, 1e-7), (1.0, 2.0, 3.0), (-0.5, 0.1, -2.0)] {
+        for &(x, y, th) in &[
+            (1.0, 0.0, 0.0),
+            (0.2, -0.4, 1e-7),
+            (1.0, 2.0, 3.0),
+            (-0.5, 0.1, -2.0),
+        ] {
             let p = Pose2::new(x, y, th);
             let (vx, vy, w) = p.log();
             assert!(close(&Pose2::exp(vx, vy, w), &p, 1e-10), "{p:?}");
