@@ -1,1 +1,80 @@
-fn main() {}
+//! `walkertrack`: the command line of the instrument. Each subcommand lives
+//! in its own module and only parses, calls the libraries and reports.
+
+mod output;
+mod sim_frames;
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+#[derive(Parser)]
+#[command(name = "walkertrack", version, about = "Follow a millimetric walker with a robot, record it, reconstruct and analyse its trajectory")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Render frames of a simulated scenario, the robot driven open loop, with ground truth.
+    SimFrames(sim_frames::Args),
+    /// List the scenario presets, or print one as TOML (a template for --config files).
+    Scenarios {
+        /// Print this preset's every key as TOML.
+        #[arg(long, value_name = "NAME")]
+        show: Option<String>,
+    },
+}
+
+/// Where a user's scenario overrides come from.
+#[derive(Debug, Clone)]
+pub struct ScenarioChoice {
+    pub name: String,
+    pub config: Option<PathBuf>,
+    pub seed: Option<u64>,
+}
+
+impl ScenarioChoice {
+    /// The preset with the file's overrides and the seed, validated.
+    pub fn load(&self) -> anyhow::Result<sim::Scenario> {
+        let mut scenario = match &self.config {
+            Some(path) => sim::Scenario::load_overrides(&self.name, path)?,
+            None => sim::Scenario::preset(&self.name)?,
+        };
+        if let Some(seed) = self.seed {
+            scenario.seed = seed;
+        }
+        scenario.validate()?;
+        Ok(scenario)
+    }
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::SimFrames(args) => sim_frames::run(&args),
+        Command::Scenarios { show } => scenarios(show.as_deref()),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("walkertrack: error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn scenarios(show: Option<&str>) -> anyhow::Result<()> {
+    match show {
+        Some(name) => print!("{}", sim::Scenario::preset(name)?.to_toml()),
+        None => {
+            for name in sim::PRESETS {
+                let s = sim::Scenario::preset(name)?;
+                println!("{name:<12} {:>6.0} s  walker: {}", s.duration_s, s.walker.model_name());
+            }
+        }
+    }
+    Ok(())
+}

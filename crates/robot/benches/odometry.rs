@@ -6,7 +6,7 @@
 use divan::counter::ItemsCount;
 use divan::{black_box, Bencher};
 use geometry::Pose2;
-use walkertrack_robot::{DiffDrive, Odometry, OdometryMethod};
+use robot::{DiffDrive, Odometry, OdometryMethod};
 
 fn main() {
     divan::main();

@@ -1,0 +1,44 @@
+//! Output folders: created if absent, and never written into when they
+//! already hold files unless the user asked for it, so that nothing recorded
+//! is overwritten by accident.
+
+use std::path::Path;
+
+use anyhow::{bail, Context};
+
+/// Makes `dir` ready to receive a run's files.
+pub fn prepare_dir(dir: &Path, overwrite: bool) -> anyhow::Result<()> {
+    if dir.exists() {
+        if !dir.is_dir() {
+            bail!("{} exists and is not a folder", dir.display());
+        }
+        let occupied = std::fs::read_dir(dir)
+            .with_context(|| format!("cannot read {}", dir.display()))?
+            .next()
+            .is_some();
+        if occupied && !overwrite {
+            bail!(
+                "{} already holds files; choose another --out folder, or pass --overwrite to replace them",
+                dir.display()
+            );
+        }
+    } else {
+        std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    }
+    Ok(())
+}
+
+/// Writes an 8-bit grey image as PNG.
+pub fn write_grey_png(path: &Path, width: u32, height: u32, pixels: &[u8]) -> anyhow::Result<()> {
+    let file = std::fs::File::create(path).with_context(|| format!("cannot create {}", path.display()))?;
+    let mut encoder = png::Encoder::new(std::io::BufWriter::new(file), width, height);
+    encoder.set_color(png::ColorType::Grayscale);
+    encoder.set_depth(png::BitDepth::Eight);
+    encoder.set_compression(png::Compression::Fast);
+    let mut writer = encoder.write_header().with_context(|| format!("cannot write {}", path.display()))?;
+    writer
+        .write_image_data(pixels)
+        .with_context(|| format!("cannot write {}", path.display()))?;
+    writer.finish().with_context(|| format!("cannot finish {}", path.display()))?;
+    Ok(())
+}

@@ -1,0 +1,116 @@
+//! Rendering and simulation throughput. `cargo bench -p walkertrack-sim`.
+//!
+//! - `render_frame`: one 512 x 512 frame with sensor noise and vignetting,
+//!   the texture cache warm, for each floor; at rest (one pass) and with the
+//!   camera moving at 0.1 and 0.3 m/s (motion blur: 2 and 4 passes, and new
+//!   texture blocks generated as the view slides).
+//! - `simulator_frame`: a whole simulated frame through the `FrameSource`
+//!   trait: physics, walker, rendering, queueing.
+//! - `texture_block`: generating one 64 x 64 block of floor texture.
+
+use divan::counter::ItemsCount;
+use divan::{black_box, Bencher};
+use geometry::{CameraModel, Pose2};
+use hal::{Frame, FrameSource};
+use sim::body::{BodyParams, WalkerBody};
+use sim::floor::{Floor, FloorParams, PatternKind, TextureCache};
+use sim::sensor::{Renderer, SensorParams};
+
+fn main() {
+    divan::main();
+}
+
+const PATTERNS: [PatternKind; 4] = [
+    PatternKind::Concrete,
+    PatternKind::Gravel,
+    PatternKind::Wood,
+    PatternKind::Homogeneous,
+];
+
+struct Rig {
+    cache: TextureCache,
+    renderer: Renderer,
+    body: WalkerBody,
+    pixels: Vec<u8>,
+}
+
+fn rig(pattern: PatternKind) -> Rig {
+    let camera = CameraModel::default();
+    let params = FloorParams {
+        pattern,
+        ..FloorParams::default()
+    };
+    let floor = Floor::new(&params, 7).expect("valid floor");
+    Rig {
+        cache: TextureCache::new(floor, 1100.0).expect("valid cache"),
+        renderer: Renderer::new(camera, &SensorParams::default(), 7),
+        body: WalkerBody::new(&BodyParams::default()).expect("valid body"),
+        pixels: vec![0; 512 * 512],
+    }
+}
+
+#[divan::bench(args = PATTERNS)]
+fn render_frame_at_rest(bencher: Bencher, pattern: PatternKind) {
+    let mut r = rig(pattern);
+    let pose = Pose2::new(5.0, 5.0, 0.3);
+    let walker = Pose2::new(5.0, 5.0, 1.0);
+    let mut index = 0;
+    bencher.counter(ItemsCount::new(1usize)).bench_local(|| {
+        index += 1;
+        r.renderer
+            .render(&mut r.cache, &r.body, &walker, &pose, &pose, index, &mut r.pixels)
+            .expect("render");
+        black_box(&r.pixels);
+    });
+}
+
+#[divan::bench(args = [0.1, 0.3])]
+fn render_frame_moving_concrete(bencher: Bencher, speed_m_s: f64) {
+    let mut r = rig(PatternKind::Concrete);
+    let exposure_s = SensorParams::default().exposure_s;
+    let frame_step_m = speed_m_s / 30.0;
+    let mut index = 0u64;
+    bencher.counter(ItemsCount::new(1usize)).bench_local(|| {
+        index += 1;
+        let x = 5.0 + frame_step_m * index as f64;
+        let start = Pose2::new(x, 5.0, 0.3);
+        let end = Pose2::new(
+            x + speed_m_s * exposure_s * 0.3f64.cos(),
+            5.0 + speed_m_s * exposure_s * 0.3f64.sin(),
+            0.3,
+        );
+        let walker = Pose2::new(x, 5.0, 1.0);
+        r.renderer
+            .render(&mut r.cache, &r.body, &walker, &start, &end, index, &mut r.pixels)
+            .expect("render");
+        black_box(&r.pixels);
+    });
+}
+
+#[divan::bench(args = ["atta", "lcd"])]
+fn simulator_frame(bencher: Bencher, scenario: &str) {
+    let mut scenario = sim::Scenario::preset(scenario).expect("preset");
+    // Long enough that the benchmark never runs out of frames.
+    scenario.duration_s = 1.0e6;
+    let mut simulator = sim::Simulator::new(&scenario).expect("simulator");
+    let mut frame = Frame::new(512, 512);
+    bencher.counter(ItemsCount::new(1usize)).bench_local(|| {
+        simulator.next_frame(&mut frame).expect("frame");
+        black_box(&frame.pixels);
+    });
+}
+
+#[divan::bench(args = PATTERNS)]
+fn texture_block(bencher: Bencher, pattern: PatternKind) {
+    let mut r = rig(pattern);
+    let mut block = 0i64;
+    let block_texels = sim::floor::texture::BLOCK;
+    bencher.counter(ItemsCount::new(1usize)).bench_local(|| {
+        // A new block every time: march along a row far from the others.
+        block += 1;
+        let i = block * block_texels;
+        r.cache
+            .ensure(i, 0, i + block_texels - 1, block_texels - 1)
+            .expect("ensure");
+    });
+}

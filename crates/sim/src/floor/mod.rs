@@ -1,0 +1,149 @@
+//! The simulated floor: what the camera sees at every point of the arena.
+//!
+//! A floor is a pure function from a ground point (metres) to a grey level
+//! (the floor's radiance in the camera's band, 0-255), built from seeded
+//! procedural noise ([`noise`]) so a 10 m x 10 m arena has no visible
+//! repetition and is never held whole: the renderer asks [`texture`] for the
+//! patch under the camera, which generates it block by block and keeps it in
+//! a ring buffer while the robot is nearby.
+//!
+//! Patterns ([`patterns`]): concrete, gravel and wood planks have features at
+//! several scales (good for visual odometry); `homogeneous` is nearly uniform
+//! (where visual odometry should struggle). An LCD screen ([`lcd`]) can lie on
+//! any of them, face up, showing a textured or plain background, as in the
+//! paper's validation.
+
+pub mod lcd;
+pub mod noise;
+pub mod patterns;
+pub mod texture;
+
+use serde::{Deserialize, Serialize};
+
+use crate::rng::{stream_key, Stream};
+use crate::SimError;
+pub use lcd::{LcdBackground, LcdParams, LcdScreen, ScreenRegion};
+pub use patterns::{Pattern, PatternKind};
+pub use texture::TextureCache;
+
+/// Which floor, and how it looks. Grey levels are 0-255 radiance.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct FloorParams {
+    pub pattern: PatternKind,
+    /// Mean grey level of the floor.
+    pub mean_level: f64,
+    /// Multiplies every pattern's contrast (1 = the pattern's natural look).
+    pub contrast: f64,
+    /// Characteristic size of the small features: the aggregate in concrete,
+    /// the stones of gravel, the grain period of wood; metres.
+    pub feature_size_m: f64,
+    /// Width of a wood plank, metres (wood only).
+    pub plank_width_m: f64,
+    /// Size of one texel of the generated floor texture, metres: finer than a
+    /// camera pixel so that bilinear sampling stays faithful.
+    pub texel_m: f64,
+    pub lcd: LcdParams,
+}
+
+impl Default for FloorParams {
+    fn default() -> Self {
+        Self {
+            pattern: PatternKind::Concrete,
+            mean_level: 140.0,
+            contrast: 1.0,
+            feature_size_m: 0.004,
+            plank_width_m: 0.12,
+            texel_m: 0.0005,
+            lcd: LcdParams::default(),
+        }
+    }
+}
+
+impl FloorParams {
+    pub fn validate(&self) -> Result<(), SimError> {
+        positive("floor.feature_size_m", self.feature_size_m)?;
+        positive("floor.plank_width_m", self.plank_width_m)?;
+        positive("floor.texel_m", self.texel_m)?;
+        if !(self.texel_m <= 0.005) {
+            return Err(SimError::invalid(
+                "floor.texel_m",
+                format!("{} m is coarser than 5 mm; the floor would look blocky", self.texel_m),
+            ));
+        }
+        level("floor.mean_level", self.mean_level)?;
+        if !(self.contrast.is_finite() && self.contrast >= 0.0) {
+            return Err(SimError::invalid(
+                "floor.contrast",
+                format!("{} must be zero or positive", self.contrast),
+            ));
+        }
+        self.lcd.validate()
+    }
+}
+
+pub(crate) fn positive(field: &str, value: f64) -> Result<(), SimError> {
+    if value.is_finite() && value > 0.0 {
+        Ok(())
+    } else {
+        Err(SimError::invalid(
+            field,
+            format!("{value} must be a positive, finite number"),
+        ))
+    }
+}
+
+pub(crate) fn level(field: &str, value: f64) -> Result<(), SimError> {
+    if (0.0..=255.0).contains(&value) {
+        Ok(())
+    } else {
+        Err(SimError::invalid(
+            field,
+            format!("{value} is not a grey level (0 to 255)"),
+        ))
+    }
+}
+
+/// A floor ready to be sampled.
+#[derive(Debug, Clone)]
+pub struct Floor {
+    pattern: Pattern,
+    screen: Option<LcdScreen>,
+    texel_m: f64,
+}
+
+impl Floor {
+    pub fn new(params: &FloorParams, seed: u64) -> Result<Self, SimError> {
+        params.validate()?;
+        let key = stream_key(seed, Stream::Floor);
+        Ok(Self {
+            pattern: Pattern::new(params, key),
+            screen: params
+                .lcd
+                .enabled
+                .then(|| LcdScreen::new(&params.lcd, key ^ 0x4C43_4400)),
+            texel_m: params.texel_m,
+        })
+    }
+
+    pub fn texel_m(&self) -> f64 {
+        self.texel_m
+    }
+
+    /// The LCD screen lying on this floor, if any.
+    pub fn screen(&self) -> Option<&LcdScreen> {
+        self.screen.as_ref()
+    }
+
+    /// Grey level at a ground point, evaluated in full (the reference the
+    /// texture cache approximates).
+    pub fn radiance(&self, x_m: f64, y_m: f64) -> f64 {
+        if let Some(screen) = &self.screen {
+            match screen.region(x_m, y_m) {
+                ScreenRegion::Outside => {}
+                region => return screen.radiance(region, x_m, y_m),
+            }
+        }
+        self.pattern.large(x_m, y_m) + self.pattern.small(x_m, y_m)
+    }
+}

@@ -1,0 +1,266 @@
+//! Scenarios: everything that defines a simulated experiment, as named
+//! presets that a TOML file can override key by key.
+//!
+//! Loading is in two stages so that a bad file fails before anything moves:
+//! the file is parsed and merged onto the preset (unknown keys and values of
+//! the wrong type are refused with the file, line and key), then the merged
+//! scenario is validated (out-of-range values are refused with the line of
+//! the key that set them). Presets:
+//!
+//! | name | walker | floor | length |
+//! |---|---|---|---|
+//! | `lcd` | the paper's virtual walker on an LCD screen | concrete + screen | ~7 m in 6 min |
+//! | `atta` | ant-like correlated walk with pauses, ~1.7 cm/s | concrete | 10 min |
+//! | `isopod` | faster, more persistent, ~2.9 cm/s | wood | 11.25 min |
+//! | `homogeneous` | ant-like | nearly uniform | 10 min |
+
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+use crate::body::BodyParams;
+use crate::floor::{FloorParams, PatternKind};
+use crate::physics::RobotPhysicsParams;
+use crate::sensor::SensorParams;
+use crate::walker::{CrwParams, VirtualWalkerParams, WalkerParams};
+use crate::SimError;
+use geometry::CameraModel;
+use robot::{CameraMount, DiffDrive, WheelLimits};
+
+/// The camera's geometry (its sensor is [`SensorParams`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct CameraParams {
+    pub width_px: u32,
+    pub height_px: u32,
+    pub m_per_px: f64,
+}
+
+impl Default for CameraParams {
+    fn default() -> Self {
+        let c = CameraModel::default();
+        Self { width_px: c.width_px, height_px: c.height_px, m_per_px: c.m_per_px }
+    }
+}
+
+impl CameraParams {
+    pub fn model(&self) -> Result<CameraModel, SimError> {
+        CameraModel::centred(self.width_px, self.height_px, self.m_per_px)
+            .map_err(|e| SimError::invalid("camera", e.to_string()))
+    }
+}
+
+/// The robot: nominal geometry (what odometry believes), mount, limits and
+/// its true physics.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RobotParams {
+    pub drive: DiffDrive,
+    pub mount: CameraMount,
+    pub limits: WheelLimits,
+    pub physics: RobotPhysicsParams,
+    /// From a command being sent to the motors acting on it, seconds.
+    pub command_latency_s: f64,
+}
+
+impl Default for RobotParams {
+    fn default() -> Self {
+        Self {
+            drive: DiffDrive::default(),
+            mount: CameraMount::default(),
+            limits: WheelLimits::default(),
+            physics: RobotPhysicsParams::default(),
+            command_latency_s: 0.01,
+        }
+    }
+}
+
+/// Where the experiment starts: the walker's pose; the robot is placed with
+/// the camera centred over the walker, facing `robot_heading_rad`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct StartParams {
+    pub walker_x_m: f64,
+    pub walker_y_m: f64,
+    pub walker_heading_rad: f64,
+    pub robot_heading_rad: f64,
+}
+
+impl Default for StartParams {
+    fn default() -> Self {
+        Self { walker_x_m: 5.0, walker_y_m: 5.0, walker_heading_rad: 0.0, robot_heading_rad: 0.0 }
+    }
+}
+
+/// A whole simulated experiment.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Scenario {
+    pub name: String,
+    pub seed: u64,
+    pub duration_s: f64,
+    pub fps: f64,
+    pub camera: CameraParams,
+    pub sensor: SensorParams,
+    pub floor: FloorParams,
+    pub walker: WalkerParams,
+    pub body: BodyParams,
+    pub robot: RobotParams,
+    pub start: StartParams,
+}
+
+impl Default for Scenario {
+    fn default() -> Self {
+        Self::atta()
+    }
+}
+
+/// Names of the presets, in the order they are listed to users.
+pub const PRESETS: [&str; 4] = ["lcd", "atta", "isopod", "homogeneous"];
+
+impl Scenario {
+    /// A preset by name.
+    pub fn preset(name: &str) -> Result<Self, SimError> {
+        match name {
+            "lcd" => Ok(Self::lcd()),
+            "atta" => Ok(Self::atta()),
+            "isopod" => Ok(Self::isopod()),
+            "homogeneous" => Ok(Self::homogeneous()),
+            _ => Err(SimError::UnknownScenario { name: name.to_string(), known: PRESETS.join(", ") }),
+        }
+    }
+
+    fn base(name: &str, duration_s: f64, walker: WalkerParams) -> Self {
+        Self {
+            name: name.to_string(),
+            seed: 1,
+            duration_s,
+            fps: 30.0,
+            camera: CameraParams::default(),
+            sensor: SensorParams::default(),
+            floor: FloorParams::default(),
+            walker,
+            body: BodyParams::default(),
+            robot: RobotParams::default(),
+            start: StartParams::default(),
+        }
+    }
+
+    /// The paper's validation: the virtual walker on a 1.0 m x 0.6 m LCD
+    /// screen lying on a concrete floor, about 7 m of track.
+    pub fn lcd() -> Self {
+        let mut floor = FloorParams::default();
+        floor.lcd.enabled = true;
+        floor.lcd.centre_x_m = 5.0;
+        floor.lcd.centre_y_m = 5.0;
+        let (hw, hh) = (0.5 * floor.lcd.width_m - floor.lcd.bezel_m, 0.5 * floor.lcd.height_m - floor.lcd.bezel_m);
+        let margin = 0.02;
+        let walker = VirtualWalkerParams {
+            bounds_min: [5.0 - hw + margin, 5.0 - hh + margin],
+            bounds_max: [5.0 + hw - margin, 5.0 + hh - margin],
+            ..VirtualWalkerParams::default()
+        };
+        Self { floor, ..Self::base("lcd", 360.0, WalkerParams::Virtual(walker)) }
+    }
+
+    /// An *Atta insularis* worker: about 10 m in 10 min on concrete.
+    pub fn atta() -> Self {
+        Self::base("atta", 600.0, WalkerParams::Crw(CrwParams::default()))
+    }
+
+    /// An *Armadillidium* isopod: 19.7 m in 11.25 min, on wood planks; a
+    /// broader, greyer body.
+    pub fn isopod() -> Self {
+        let walker = CrwParams {
+            speed_m_s: 0.031,
+            heading_diffusion_rad2_s: 0.15,
+            pause_rate_per_s: 0.02,
+            pause_mean_s: 2.0,
+            ..CrwParams::default()
+        };
+        let floor = FloorParams { pattern: PatternKind::Wood, feature_size_m: 0.003, ..FloorParams::default() };
+        let body = BodyParams { length_m: 0.012, width_m: 0.006, level: 45.0, legs: false };
+        Self { floor, body, ..Self::base("isopod", 675.0, WalkerParams::Crw(walker)) }
+    }
+
+    /// The ant on a nearly uniform floor, where visual odometry has little to hold on to.
+    pub fn homogeneous() -> Self {
+        let floor = FloorParams { pattern: PatternKind::Homogeneous, mean_level: 150.0, ..FloorParams::default() };
+        Self { floor, ..Self::base("homogeneous", 600.0, WalkerParams::Crw(CrwParams::default())) }
+    }
+
+    /// Checks every value; the error names the offending key.
+    pub fn validate(&self) -> Result<(), SimError> {
+        crate::floor::positive("duration_s", self.duration_s)?;
+        crate::floor::positive("fps", self.fps)?;
+        if self.fps > 1000.0 {
+            return Err(SimError::invalid("fps", format!("{} frames per second is more than 1000", self.fps)));
+        }
+        self.camera.model()?;
+        self.sensor.validate(1.0 / self.fps)?;
+        self.floor.validate()?;
+        self.walker.validate()?;
+        self.body.validate()?;
+        fn robot_err(field: &'static str) -> impl Fn(robot::RobotError) -> SimError {
+            move |e| SimError::invalid(format!("robot.{field}"), e.to_string())
+        }
+        self.robot.drive.validate().map_err(robot_err("drive"))?;
+        self.robot.mount.validate().map_err(robot_err("mount"))?;
+        self.robot.limits.validate().map_err(robot_err("limits"))?;
+        self.robot.physics.validate()?;
+        if !(self.robot.command_latency_s.is_finite() && self.robot.command_latency_s >= 0.0) {
+            return Err(SimError::invalid(
+                "robot.command_latency_s",
+                format!("{} must be zero or positive", self.robot.command_latency_s),
+            ));
+        }
+        for (field, v) in [
+            ("start.walker_x_m", self.start.walker_x_m),
+            ("start.walker_y_m", self.start.walker_y_m),
+            ("start.walker_heading_rad", self.start.walker_heading_rad),
+            ("start.robot_heading_rad", self.start.robot_heading_rad),
+        ] {
+            if !v.is_finite() {
+                return Err(SimError::invalid(field, format!("{v} is not finite")));
+            }
+        }
+        Ok(())
+    }
+
+    /// The scenario as TOML, every key present: a template for overrides.
+    pub fn to_toml(&self) -> String {
+        toml::to_string_pretty(self).unwrap_or_else(|e| format!("# cannot serialise scenario: {e}\n"))
+    }
+
+    /// `preset` with the overrides of the TOML file at `path`, validated.
+    pub fn load_overrides(preset: &str, path: &Path) -> Result<Self, SimError> {
+        let text = std::fs::read_to_string(path).map_err(|source| SimError::Io { path: path.to_path_buf(), source })?;
+        Self::from_overrides(Self::preset(preset)?, &text, path)
+    }
+
+    /// `base` with the overrides in `text` (read from `path`, named in errors), validated.
+    pub fn from_overrides(base: Self, text: &str, path: &Path) -> Result<Self, SimError> {
+        crate::overrides::apply(base, text, path)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_preset_is_valid_and_round_trips_through_toml() {
+        for name in PRESETS {
+            let s = Scenario::preset(name).unwrap();
+            s.validate().unwrap_or_else(|e| panic!("{name}: {e}"));
+            let back: Scenario = toml::from_str(&s.to_toml()).unwrap();
+            assert_eq!(back, s, "{name}");
+        }
+    }
+
+    #[test]
+    fn unknown_preset_lists_the_known_ones() {
+        let e = Scenario::preset("bee").unwrap_err().to_string();
+        assert!(e.contains("bee") && e.contains("atta") && e.contains("lcd"), "{e}");
+    }
+}
