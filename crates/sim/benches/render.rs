@@ -1,9 +1,10 @@
 //! Rendering and simulation throughput. `cargo bench -p walkertrack-sim`.
 //!
-//! - `render_frame`: one 512 x 512 frame with sensor noise and vignetting,
-//!   the texture cache warm, for each floor; at rest (one pass) and with the
-//!   camera moving at 0.1 and 0.3 m/s (motion blur: 2 and 4 passes, and new
-//!   texture blocks generated as the view slides).
+//! - `render_frame_*`: one 512 x 512 frame with sensor noise and vignetting:
+//!   camera at rest (the floor image is reused, walker and noise redrawn);
+//!   camera at a new pose every frame, too slowly for blur (every pixel
+//!   resampled), for each floor; camera moving at 0.1 and 0.3 m/s (motion
+//!   blur: 2 and 4 passes, new texture blocks as the view slides).
 //! - `simulator_frame`: a whole simulated frame through the `FrameSource`
 //!   trait: physics, walker, rendering, queueing.
 //! - `texture_block`: generating one 64 x 64 block of floor texture.
@@ -57,6 +58,23 @@ fn render_frame_at_rest(bencher: Bencher, pattern: PatternKind) {
     let mut index = 0;
     bencher.counter(ItemsCount::new(1usize)).bench_local(|| {
         index += 1;
+        r.renderer
+            .render(&mut r.cache, &r.body, &walker, &pose, &pose, index, &mut r.pixels)
+            .expect("render");
+        black_box(&r.pixels);
+    });
+}
+
+#[divan::bench(args = PATTERNS)]
+fn render_frame_new_pose(bencher: Bencher, pattern: PatternKind) {
+    let mut r = rig(pattern);
+    let walker = Pose2::new(5.0, 5.0, 1.0);
+    let mut index = 0u64;
+    bencher.counter(ItemsCount::new(1usize)).bench_local(|| {
+        index += 1;
+        // 0.1 mm and 0.1 mrad per frame: no blur, but every pixel moves.
+        let k = (index % 1000) as f64;
+        let pose = Pose2::new(5.0 + 1e-4 * k, 5.0, 0.3 + 1e-4 * k);
         r.renderer
             .render(&mut r.cache, &r.body, &walker, &pose, &pose, index, &mut r.pixels)
             .expect("render");

@@ -3,13 +3,15 @@
 //!
 //! The floor is cut into square blocks of `BLOCK` texels. Texel `(i, j)` of
 //! the whole floor (centre at ground `((i + ½) t, (j + ½) t)` for texel size
-//! `t`) is stored at `((j mod RING), (i mod RING))` of a `RING x RING` byte
+//! `t`) is stored at row `j mod RING`, column `i mod RING` of a `RING x RING` byte
 //! array, so neighbouring texels stay neighbours across block edges and the
 //! bilinear sampler needs no special cases. Before a frame is rendered the
 //! renderer calls [`TextureCache::ensure`] with the texel box the camera will
 //! see; blocks not yet present are generated into their slots, evicting
-//! whatever far-away block was there. Memory is `RING²` bytes (4 MiB)
-//! whatever the arena's size.
+//! whatever far-away block was there. Memory is about `RING²` bytes (4 MiB)
+//! whatever the arena's size. Row 0 and column 0 are repeated after the
+//! last row and column, so the four texels of a bilinear sample always sit
+//! at `base`, `base + 1`, `base + STRIDE` and `base + STRIDE + 1`.
 //!
 //! Generation cost: about 60-100 ns per texel (concrete), so a 64 x 64 block
 //! takes well under a millisecond; a robot at 0.3 m/s brings in about one new
@@ -26,14 +28,18 @@ const RING_BITS: u32 = 11;
 /// Side of the ring, texels: 2048, about 1 m of floor at the default texel.
 pub const RING: usize = 1 << RING_BITS;
 const RING_MASK: usize = RING - 1;
-const RING_AREA_MASK: usize = RING * RING - 1;
+/// Bytes per stored row: the ring's row and a copy of its first texel.
+const STRIDE: usize = RING + 1;
 /// The large-scale part of a pattern is sampled every `COARSE` texels.
 const COARSE: i64 = 8;
 
 /// A window of floor texture around the camera.
 pub struct TextureCache {
+    /// Distinguishes caches, so a renderer can tell whether a floor it
+    /// sampled before came from this one.
+    id: u64,
     floor: Floor,
-    texels: Box<[u8; RING * RING]>,
+    texels: Box<[u8; STRIDE * STRIDE]>,
     /// Which floor block each slot holds (`None` if empty).
     slots: Vec<Option<(i64, i64)>>,
     blocks_generated: u64,
@@ -54,18 +60,25 @@ impl TextureCache {
                 ),
             ));
         }
-        let texels: Box<[u8; RING * RING]> = vec![0u8; RING * RING]
+        let texels: Box<[u8; STRIDE * STRIDE]> = vec![0u8; STRIDE * STRIDE]
             .into_boxed_slice()
             .try_into()
             .expect("the vector has the array's length");
         let slots_per_side = RING / BLOCK as usize;
+        static NEXT_ID: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
         Ok(Self {
+            id: NEXT_ID.fetch_add(1, std::sync::atomic::Ordering::Relaxed),
             floor,
             texels,
             slots: vec![None; slots_per_side * slots_per_side],
             blocks_generated: 0,
             coarse: Vec::new(),
         })
+    }
+
+    /// A number no other cache of this process has.
+    pub fn id(&self) -> u64 {
+        self.id
     }
 
     pub fn floor(&self) -> &Floor {
@@ -128,7 +141,7 @@ impl TextureCache {
         for dj in 0..BLOCK {
             let y = ((j0 + dj) as f64 + 0.5) * t;
             let (cj, fj) = ((dj / COARSE) as usize, (dj % COARSE) as f64 / COARSE as f64);
-            let row = (((j0 + dj) & mask) << RING_BITS) as usize;
+            let ring_j = ((j0 + dj) & mask) as usize;
             for di in 0..BLOCK {
                 let x = ((i0 + di) as f64 + 0.5) * t;
                 let value = match screen.map(|s| (s, s.region(x, y))) {
@@ -141,42 +154,67 @@ impl TextureCache {
                         top + fj * (bottom - top) + self.floor.pattern.small(x, y)
                     }
                 };
-                self.texels[row + ((i0 + di) & mask) as usize] = value.round().clamp(0.0, 255.0) as u8;
+                let texel = value.round().clamp(0.0, 255.0) as u8;
+                Self::store(&mut self.texels, ((i0 + di) & mask) as usize, ring_j, texel);
             }
         }
         self.blocks_generated += 1;
     }
 
+    /// Stores a texel at ring position `(ring_i, ring_j)` and in the copied
+    /// row and column when it is on the ring's first row or column.
+    fn store(texels: &mut [u8; STRIDE * STRIDE], ring_i: usize, ring_j: usize, value: u8) {
+        texels[ring_j * STRIDE + ring_i] = value;
+        if ring_i == 0 {
+            texels[ring_j * STRIDE + RING] = value;
+        }
+        if ring_j == 0 {
+            texels[RING * STRIDE + ring_i] = value;
+            if ring_i == 0 {
+                texels[RING * STRIDE + RING] = value;
+            }
+        }
+    }
+
     /// The stored texel `(i, j)` (valid only inside an ensured box).
     pub fn texel(&self, i: i64, j: i64) -> u8 {
         let mask = RING_MASK as i64;
-        self.texels[(((j & mask) << RING_BITS) | (i & mask)) as usize]
+        self.texels[(j & mask) as usize * STRIDE + (i & mask) as usize]
     }
 
-    /// Bilinear samples along a line of the texture, in 32.32 fixed-point
-    /// texel coordinates (texel `i`'s centre at `i << 32`): sample `k` is at
+    /// Bilinear samples along a line of the texture. Positions are 16.16
+    /// fixed-point texel coordinates relative to texel `origin` (texel `i`'s
+    /// centre at `(i - origin) << 16`), non-negative: sample `k` is at
     /// `(x + k dx, y + k dy)`. Each sample, in sixteenths of a grey level
-    /// (0-4080), is added to `out[k]`. The caller must have ensured the
-    /// texels the line touches.
-    pub fn add_bilinear_span(&self, mut x: i64, mut y: i64, dx: i64, dy: i64, out: &mut [u16]) {
+    /// (0-4080), is written to `out[k]`. The caller must have ensured the texels the line touches. Relative 32-bit
+    /// coordinates keep the address arithmetic narrow enough to vectorise;
+    /// over a 512-pixel row the increment's rounding drifts by < 0.004 texel.
+    pub fn sample_span(
+        &self,
+        origin: (i64, i64),
+        (mut x, mut y): (i32, i32),
+        (dx, dy): (i32, i32),
+        out: &mut [u16],
+    ) {
         let texels = &*self.texels;
+        let oi = origin.0.rem_euclid(RING as i64) as usize;
+        let oj = origin.1.rem_euclid(RING as i64) as usize;
         for value in out.iter_mut() {
-            let i = (x >> 32) as usize & RING_MASK;
-            let j = (y >> 32) as usize & RING_MASK;
-            let fx = ((x >> 24) & 0xFF) as u32;
-            let fy = ((y >> 24) & 0xFF) as u32;
-            let i1 = (i + 1) & RING_MASK;
-            let r0 = j << RING_BITS;
-            let r1 = ((j + 1) & RING_MASK) << RING_BITS;
-            let a = u32::from(texels[(r0 | i) & RING_AREA_MASK]);
-            let b = u32::from(texels[(r0 | i1) & RING_AREA_MASK]);
-            let c = u32::from(texels[(r1 | i) & RING_AREA_MASK]);
-            let d = u32::from(texels[(r1 | i1) & RING_AREA_MASK]);
-            let top = a * (256 - fx) + b * fx;
-            let bottom = c * (256 - fx) + d * fx;
-            *value += ((top * (256 - fy) + bottom * fy) >> 12) as u16;
-            x += dx;
-            y += dy;
+            let i = ((x >> 16) as usize + oi) & RING_MASK;
+            let j = ((y >> 16) as usize + oj) & RING_MASK;
+            let fx = (x >> 8) & 0xFF;
+            let fy = (y >> 8) & 0xFF;
+            let base = j * STRIDE + i;
+            let a = i32::from(texels[base]);
+            let b = i32::from(texels[base + 1]);
+            let c = i32::from(texels[base + STRIDE]);
+            let d = i32::from(texels[base + STRIDE + 1]);
+            // Three lerps in fixed point: exact, as (256 - f) a + f b.
+            let top = (a << 8) + (b - a) * fx;
+            let bottom = (c << 8) + (d - c) * fx;
+            *value = (((top << 8) + (bottom - top) * fy) >> 12) as u16;
+            x = x.wrapping_add(dx);
+            y = y.wrapping_add(dy);
         }
     }
 }
@@ -250,12 +288,15 @@ mod tests {
         let mut c = cache(PatternKind::Concrete, false);
         c.ensure(0, 0, 10, 10).unwrap();
         let (a, b) = (u16::from(c.texel(3, 4)), u16::from(c.texel(4, 4)));
-        let mut out = [0u16; 3];
+        let mut out = [1u16; 3];
         // At texel 3 exactly, half way to 4, and at 4, on row 4.
-        c.add_bilinear_span(3 << 32, 4 << 32, 1 << 31, 0, &mut out);
-        assert_eq!(out[0], a * 16);
-        assert_eq!(out[1], (a + b) * 8);
-        assert_eq!(out[2], b * 16);
+        c.sample_span((3, 4), (0, 0), (1 << 15, 0), &mut out);
+        assert_eq!(out, [a * 16, (a + b) * 8, b * 16]);
+        // A quarter of the way down to row 5.
+        let (cc, d) = (u16::from(c.texel(3, 5)), u16::from(c.texel(4, 5)));
+        c.sample_span((3, 4), (0, 1 << 14), (1 << 16, 0), &mut out[..2]);
+        assert_eq!(out[0], (3 * a + cc) * 4);
+        assert_eq!(out[1], (3 * b + d) * 4);
     }
 
     #[test]
