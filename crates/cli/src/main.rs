@@ -10,7 +10,11 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 
 #[derive(Parser)]
-#[command(name = "walkertrack", version, about = "Follow a millimetric walker with a robot, record it, reconstruct and analyse its trajectory")]
+#[command(
+    name = "walkertrack",
+    version,
+    about = "Follow a millimetric walker with a robot, record it, reconstruct and analyse its trajectory"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -72,7 +76,11 @@ fn scenarios(show: Option<&str>) -> anyhow::Result<()> {
         None => {
             for name in sim::PRESETS {
                 let s = sim::Scenario::preset(name)?;
-                println!("{name:<12} {:>6.0} s  walker: {}", s.duration_s, s.walker.model_name());
+                println!(
+                    "{name:<12} {:>6.0} s  walker: {}",
+                    s.duration_s,
+                    s.walker.model_name()
+                );
             }
         }
     }

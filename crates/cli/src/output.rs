@@ -35,10 +35,14 @@ pub fn write_grey_png(path: &Path, width: u32, height: u32, pixels: &[u8]) -> an
     encoder.set_color(png::ColorType::Grayscale);
     encoder.set_depth(png::BitDepth::Eight);
     encoder.set_compression(png::Compression::Fast);
-    let mut writer = encoder.write_header().with_context(|| format!("cannot write {}", path.display()))?;
+    let mut writer = encoder
+        .write_header()
+        .with_context(|| format!("cannot write {}", path.display()))?;
     writer
         .write_image_data(pixels)
         .with_context(|| format!("cannot write {}", path.display()))?;
-    writer.finish().with_context(|| format!("cannot finish {}", path.display()))?;
+    writer
+        .finish()
+        .with_context(|| format!("cannot finish {}", path.display()))?;
     Ok(())
 }

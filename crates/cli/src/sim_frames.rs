@@ -36,14 +36,19 @@ pub struct Args {
 pub const TRUTH_HEADER: &str = "frame,t,walker_x,walker_y,walker_heading,robot_x,robot_y,robot_theta,camera_x,camera_y,camera_theta,walker_u,walker_v";
 
 pub fn run(args: &Args) -> anyhow::Result<()> {
-    let choice = ScenarioChoice { name: args.scenario.clone(), config: args.config.clone(), seed: args.seed };
+    let choice = ScenarioChoice {
+        name: args.scenario.clone(),
+        config: args.config.clone(),
+        seed: args.seed,
+    };
     let scenario = choice.load()?;
     anyhow::ensure!(args.frames > 0, "--frames must be at least 1");
     let mut sim = sim::Simulator::new(&scenario).context("cannot build the simulated world")?;
     prepare_dir(&args.out, args.overwrite)?;
     let truth_path = args.out.join("truth.csv");
     let mut truth = std::io::BufWriter::new(
-        std::fs::File::create(&truth_path).with_context(|| format!("cannot create {}", truth_path.display()))?,
+        std::fs::File::create(&truth_path)
+            .with_context(|| format!("cannot create {}", truth_path.display()))?,
     );
     writeln!(truth, "{TRUTH_HEADER}")?;
     let (w, h) = sim.frame_size();
@@ -60,7 +65,9 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             }
             Err(e) => return Err(e.into()),
         }
-        let t = sim.last_truth().context("the simulator gave a frame without truth")?;
+        let t = sim
+            .last_truth()
+            .context("the simulator gave a frame without truth")?;
         let png_path = args.out.join(format!("frame_{:06}.png", frame.index));
         write_grey_png(&png_path, w, h, &frame.pixels)?;
         writeln!(
@@ -82,7 +89,9 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         )?;
         written += 1;
     }
-    truth.flush().with_context(|| format!("cannot write {}", truth_path.display()))?;
+    truth
+        .flush()
+        .with_context(|| format!("cannot write {}", truth_path.display()))?;
     eprintln!(
         "walkertrack: wrote {written} frames of `{}` (seed {}) and truth.csv to {}",
         scenario.name,

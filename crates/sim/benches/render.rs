@@ -15,7 +15,7 @@ use geometry::{CameraModel, Pose2};
 use hal::{Frame, FrameSource};
 use sim::body::{BodyParams, WalkerBody};
 use sim::floor::{Floor, FloorParams, PatternKind, TextureCache};
-use sim::sensor::{Renderer, SensorParams};
+use sim::sensor::{Exposure, Renderer, SensorParams};
 
 fn main() {
     divan::main();
@@ -59,7 +59,13 @@ fn render_frame_at_rest(bencher: Bencher, pattern: PatternKind) {
     bencher.counter(ItemsCount::new(1usize)).bench_local(|| {
         index += 1;
         r.renderer
-            .render(&mut r.cache, &r.body, &walker, &pose, &pose, index, &mut r.pixels)
+            .render(
+                &mut r.cache,
+                &r.body,
+                &walker,
+                &Exposure::still(pose, index),
+                &mut r.pixels,
+            )
             .expect("render");
         black_box(&r.pixels);
     });
@@ -76,7 +82,13 @@ fn render_frame_new_pose(bencher: Bencher, pattern: PatternKind) {
         let k = (index % 1000) as f64;
         let pose = Pose2::new(5.0 + 1e-4 * k, 5.0, 0.3 + 1e-4 * k);
         r.renderer
-            .render(&mut r.cache, &r.body, &walker, &pose, &pose, index, &mut r.pixels)
+            .render(
+                &mut r.cache,
+                &r.body,
+                &walker,
+                &Exposure::still(pose, index),
+                &mut r.pixels,
+            )
             .expect("render");
         black_box(&r.pixels);
     });
@@ -99,7 +111,17 @@ fn render_frame_moving_concrete(bencher: Bencher, speed_m_s: f64) {
         );
         let walker = Pose2::new(x, 5.0, 1.0);
         r.renderer
-            .render(&mut r.cache, &r.body, &walker, &start, &end, index, &mut r.pixels)
+            .render(
+                &mut r.cache,
+                &r.body,
+                &walker,
+                &Exposure {
+                    start,
+                    end,
+                    frame_index: index,
+                },
+                &mut r.pixels,
+            )
             .expect("render");
         black_box(&r.pixels);
     });

@@ -48,7 +48,10 @@ impl BodyParams {
         if self.width_m > self.length_m {
             return Err(SimError::invalid(
                 "body.width_m",
-                format!("{} m is wider than the body is long ({} m)", self.width_m, self.length_m),
+                format!(
+                    "{} m is wider than the body is long ({} m)",
+                    self.width_m, self.length_m
+                ),
             ));
         }
         level("body.level", self.level)
@@ -87,9 +90,21 @@ impl WalkerBody {
         let w = params.width_m / 2.0;
         let segments = [
             // Abdomen, thorax, head: tail at -l/2, head tip at about +0.47 l.
-            Ellipse { centre_x: -0.25 * l, semi_along: 0.25 * l, semi_across: w },
-            Ellipse { centre_x: 0.08 * l, semi_along: 0.12 * l, semi_across: 0.5 * w },
-            Ellipse { centre_x: 0.34 * l, semi_along: 0.13 * l, semi_across: 0.65 * w },
+            Ellipse {
+                centre_x: -0.25 * l,
+                semi_along: 0.25 * l,
+                semi_across: w,
+            },
+            Ellipse {
+                centre_x: 0.08 * l,
+                semi_along: 0.12 * l,
+                semi_across: 0.5 * w,
+            },
+            Ellipse {
+                centre_x: 0.34 * l,
+                semi_along: 0.13 * l,
+                semi_across: 0.65 * w,
+            },
         ];
         let legs = if params.legs {
             let hip = Vec2::new(0.08 * l, 0.0);
@@ -107,7 +122,12 @@ impl WalkerBody {
         } else {
             Vec::new()
         };
-        let mut body = Self { segments, legs, level: params.level, reach_m: 0.0 };
+        let mut body = Self {
+            segments,
+            legs,
+            level: params.level,
+            reach_m: 0.0,
+        };
         let centroid = body.silhouette_centroid(l);
         for s in &mut body.segments {
             s.centre_x -= centroid.x;
@@ -219,7 +239,11 @@ mod tests {
 
     #[test]
     fn head_is_forward() {
-        let body = WalkerBody::new(&BodyParams { legs: false, ..BodyParams::default() }).unwrap();
+        let body = WalkerBody::new(&BodyParams {
+            legs: false,
+            ..BodyParams::default()
+        })
+        .unwrap();
         // The body extends further towards the head than... it is asymmetric, but
         // both tips are covered and the sides beyond the width are not.
         assert!(body.covers(Vec2::new(0.0035, 0.0)));
@@ -244,7 +268,11 @@ mod tests {
     #[test]
     fn drawn_length_is_about_sixteen_pixels() {
         let camera = CameraModel::default();
-        let body = WalkerBody::new(&BodyParams { legs: false, ..BodyParams::default() }).unwrap();
+        let body = WalkerBody::new(&BodyParams {
+            legs: false,
+            ..BodyParams::default()
+        })
+        .unwrap();
         let mut buf = vec![200u16 * 16; 512 * 512];
         body.draw(&camera, &Pose2::IDENTITY, &Pose2::IDENTITY, &mut buf);
         // Heading +x runs along image columns: count dark columns on the centre rows.
@@ -256,9 +284,15 @@ mod tests {
 
     #[test]
     fn rejects_bad_shapes() {
-        let bad = BodyParams { length_m: -0.01, ..BodyParams::default() };
+        let bad = BodyParams {
+            length_m: -0.01,
+            ..BodyParams::default()
+        };
         assert!(WalkerBody::new(&bad).is_err());
-        let wide = BodyParams { width_m: 0.02, ..BodyParams::default() };
+        let wide = BodyParams {
+            width_m: 0.02,
+            ..BodyParams::default()
+        };
         assert!(WalkerBody::new(&wide).is_err());
     }
 }

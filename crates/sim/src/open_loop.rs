@@ -61,7 +61,10 @@ mod tests {
 
     #[test]
     fn plays_segments_in_order_and_repeats() {
-        let ws = |r| WheelSpeeds { right_m_s: r, left_m_s: r };
+        let ws = |r| WheelSpeeds {
+            right_m_s: r,
+            left_m_s: r,
+        };
         let p = OpenLoopPath::new(vec![(1.0, ws(0.0)), (2.0, ws(0.1))]).unwrap();
         assert_eq!(p.command_at(0.5), ws(0.0));
         assert_eq!(p.command_at(1.5), ws(0.1));

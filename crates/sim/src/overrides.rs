@@ -32,14 +32,24 @@ pub(crate) fn apply(base: Scenario, text: &str, path: &Path) -> Result<Scenario,
     let line_for = |field: &str| key_line(spans, text, field);
 
     let mut merged = Table::try_from(&base).map_err(|e| error(1, "scenario", e.to_string()))?;
-    if let Some(model) = user.get("walker").and_then(|w| w.get("model")).and_then(Value::as_str) {
-        let preset_model = merged.get("walker").and_then(|w| w.get("model")).and_then(Value::as_str);
+    if let Some(model) = user
+        .get("walker")
+        .and_then(|w| w.get("model"))
+        .and_then(Value::as_str)
+    {
+        let preset_model = merged
+            .get("walker")
+            .and_then(|w| w.get("model"))
+            .and_then(Value::as_str);
         if preset_model != Some(model) {
             let defaults = WalkerParams::defaults_for(model).ok_or_else(|| {
                 error(
                     line_for("walker.model"),
                     "walker.model",
-                    format!("unknown walker model `{model}`; the models are: {}", WalkerParams::MODELS.join(", ")),
+                    format!(
+                        "unknown walker model `{model}`; the models are: {}",
+                        WalkerParams::MODELS.join(", ")
+                    ),
                 )
             })?;
             let value = Value::try_from(defaults).map_err(|e| error(1, "walker", e.to_string()))?;
@@ -47,16 +57,22 @@ pub(crate) fn apply(base: Scenario, text: &str, path: &Path) -> Result<Scenario,
         }
     }
     let mut unlisted = Vec::new();
-    merge(&mut merged, &user, "", &mut unlisted, &|field: &str, message: String| {
-        error(line_for(field), field, message)
-    })?;
+    merge(
+        &mut merged,
+        &user,
+        "",
+        &mut unlisted,
+        &|field: &str, message: String| error(line_for(field), field, message),
+    )?;
     let scenario: Scenario = Value::Table(merged).try_into().map_err(|e: toml::de::Error| {
         let message = e.message().trim().to_string();
         // A key the preset leaves unset (an optional one) or an unknown one:
         // point at the first such key the message names.
-        let culprit = unlisted
-            .iter()
-            .find(|f: &&String| f.rsplit('.').next().is_some_and(|k| message.contains(&format!("`{k}`"))));
+        let culprit = unlisted.iter().find(|f: &&String| {
+            f.rsplit('.')
+                .next()
+                .is_some_and(|k| message.contains(&format!("`{k}`")))
+        });
         match culprit {
             Some(field) => error(line_for(field), field, message),
             None => error(1, "scenario", message),
@@ -81,7 +97,11 @@ fn merge(
     error: &dyn Fn(&str, String) -> SimError,
 ) -> Result<(), SimError> {
     for (key, value) in user {
-        let field = if prefix.is_empty() { key.clone() } else { format!("{prefix}.{key}") };
+        let field = if prefix.is_empty() {
+            key.clone()
+        } else {
+            format!("{prefix}.{key}")
+        };
         let Some(existing) = into.get_mut(key) else {
             if OPTIONAL_KEYS.contains(&field.as_str()) {
                 into.insert(key.clone(), value.clone());
@@ -89,12 +109,17 @@ fn merge(
                 continue;
             }
             let known: Vec<&str> = into.keys().map(String::as_str).collect();
-            return Err(error(&field, format!("unknown key; expected one of: {}", known.join(", "))));
+            return Err(error(
+                &field,
+                format!("unknown key; expected one of: {}", known.join(", ")),
+            ));
         };
         match (existing, value) {
             (Value::Table(base), Value::Table(over)) => merge(base, over, &field, unlisted, error)?,
             (slot @ Value::Float(_), Value::Integer(i)) => *slot = Value::Float(*i as f64),
-            (slot, over) if std::mem::discriminant(slot) == std::mem::discriminant(over) => *slot = over.clone(),
+            (slot, over) if std::mem::discriminant(slot) == std::mem::discriminant(over) => {
+                *slot = over.clone()
+            }
             (slot, over) => {
                 return Err(error(
                     &field,
@@ -116,7 +141,9 @@ fn key_line(table: &DeTable<'_>, text: &str, field: &str) -> usize {
     let mut current = Some(table);
     for part in field.split('.') {
         let Some(t) = current else { break };
-        let Some((key, value)) = t.iter().find(|(k, _)| k.get_ref().as_ref() == part) else { break };
+        let Some((key, value)) = t.iter().find(|(k, _)| k.get_ref().as_ref() == part) else {
+            break;
+        };
         line = line_of(text, key.span().start);
         current = match value.get_ref() {
             DeValue::Table(inner) => Some(inner),
@@ -141,7 +168,9 @@ mod tests {
 
     fn scenario_error(text: &str) -> (usize, String, String) {
         match load(text) {
-            Err(SimError::Scenario { line, field, message, .. }) => (line, field, message),
+            Err(SimError::Scenario {
+                line, field, message, ..
+            }) => (line, field, message),
             other => panic!("expected a scenario error, got {other:?}"),
         }
     }
@@ -159,7 +188,10 @@ mod tests {
     fn unknown_key_names_line_and_key() {
         let (line, field, message) = scenario_error("fps = 30\n\n[walker]\nspeed_m_s = 0.01\nwings = 2\n");
         assert_eq!((line, field.as_str()), (5, "walker.wings"));
-        assert!(message.contains("unknown key") && message.contains("speed_m_s"), "{message}");
+        assert!(
+            message.contains("unknown key") && message.contains("speed_m_s"),
+            "{message}"
+        );
     }
 
     #[test]

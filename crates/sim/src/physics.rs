@@ -78,7 +78,10 @@ impl RobotPhysicsParams {
             ("robot.physics.separation_error", self.separation_error),
         ] {
             if !(v.is_finite() && v.abs() < 0.5) {
-                return Err(SimError::invalid(field, format!("{v} must be a fraction between -0.5 and 0.5")));
+                return Err(SimError::invalid(
+                    field,
+                    format!("{v} must be a fraction between -0.5 and 0.5"),
+                ));
             }
         }
         if !(self.slip_sigma.is_finite() && (0.0..0.5).contains(&self.slip_sigma)) {
@@ -118,13 +121,21 @@ const R: usize = 0;
 const L: usize = 1;
 
 impl RobotPhysics {
-    pub fn new(drive: DiffDrive, params: &RobotPhysicsParams, start: Pose2, seed: u64) -> Result<Self, SimError> {
+    pub fn new(
+        drive: DiffDrive,
+        params: &RobotPhysicsParams,
+        start: Pose2,
+        seed: u64,
+    ) -> Result<Self, SimError> {
         params.validate()?;
         let r = drive.wheel_radius_m;
         Ok(Self {
             drive,
             params: params.clone(),
-            radius_m: [r * (1.0 + params.right_radius_error), r * (1.0 + params.left_radius_error)],
+            radius_m: [
+                r * (1.0 + params.right_radius_error),
+                r * (1.0 + params.left_radius_error),
+            ],
             separation_m: drive.wheel_separation_m * (1.0 + params.separation_error),
             pose: start,
             rate_rad_s: [0.0; 2],
@@ -153,7 +164,10 @@ impl RobotPhysics {
     /// True wheel rim speeds now, for the nominal radius.
     pub fn wheel_speeds(&self) -> WheelSpeeds {
         let r = self.drive.wheel_radius_m;
-        WheelSpeeds { right_m_s: self.rate_rad_s[R] * r, left_m_s: self.rate_rad_s[L] * r }
+        WheelSpeeds {
+            right_m_s: self.rate_rad_s[R] * r,
+            left_m_s: self.rate_rad_s[L] * r,
+        }
     }
 
     /// Encoder counts for the current wheel angles.
@@ -212,7 +226,10 @@ mod tests {
     fn ideal_robot_drives_straight_and_ticks_match_distance() {
         let drive = DiffDrive::default();
         let mut p = RobotPhysics::new(drive, &ideal(), Pose2::IDENTITY, 1).unwrap();
-        p.set_command(WheelSpeeds { right_m_s: 0.1, left_m_s: 0.1 });
+        p.set_command(WheelSpeeds {
+            right_m_s: 0.1,
+            left_m_s: 0.1,
+        });
         p.advance_to(5.0);
         let pose = p.pose();
         assert!(pose.y.abs() < 1e-12 && pose.theta.abs() < 1e-12);
@@ -227,9 +244,15 @@ mod tests {
 
     #[test]
     fn systematic_errors_curve_the_path() {
-        let params = RobotPhysicsParams { slip_sigma: 0.0, ..RobotPhysicsParams::default() };
+        let params = RobotPhysicsParams {
+            slip_sigma: 0.0,
+            ..RobotPhysicsParams::default()
+        };
         let mut p = RobotPhysics::new(DiffDrive::default(), &params, Pose2::IDENTITY, 1).unwrap();
-        p.set_command(WheelSpeeds { right_m_s: 0.1, left_m_s: 0.1 });
+        p.set_command(WheelSpeeds {
+            right_m_s: 0.1,
+            left_m_s: 0.1,
+        });
         p.advance_to(10.0);
         // The right wheel is larger: the robot veers left.
         assert!(p.pose().theta > 0.01, "{:?}", p.pose());
@@ -238,8 +261,17 @@ mod tests {
     #[test]
     fn slip_is_seeded() {
         let run = |seed| {
-            let mut p = RobotPhysics::new(DiffDrive::default(), &RobotPhysicsParams::default(), Pose2::IDENTITY, seed).unwrap();
-            p.set_command(WheelSpeeds { right_m_s: 0.2, left_m_s: 0.15 });
+            let mut p = RobotPhysics::new(
+                DiffDrive::default(),
+                &RobotPhysicsParams::default(),
+                Pose2::IDENTITY,
+                seed,
+            )
+            .unwrap();
+            p.set_command(WheelSpeeds {
+                right_m_s: 0.2,
+                left_m_s: 0.15,
+            });
             p.advance_to(3.0);
             p.pose()
         };
@@ -249,9 +281,15 @@ mod tests {
 
     #[test]
     fn rejects_bad_parameters() {
-        let bad = RobotPhysicsParams { counter_bits: 40, ..RobotPhysicsParams::default() };
+        let bad = RobotPhysicsParams {
+            counter_bits: 40,
+            ..RobotPhysicsParams::default()
+        };
         assert!(bad.validate().is_err());
-        let bad = RobotPhysicsParams { motor_time_constant_s: -1.0, ..RobotPhysicsParams::default() };
+        let bad = RobotPhysicsParams {
+            motor_time_constant_s: -1.0,
+            ..RobotPhysicsParams::default()
+        };
         assert!(bad.validate().is_err());
     }
 }

@@ -39,7 +39,11 @@ pub struct CameraParams {
 impl Default for CameraParams {
     fn default() -> Self {
         let c = CameraModel::default();
-        Self { width_px: c.width_px, height_px: c.height_px, m_per_px: c.m_per_px }
+        Self {
+            width_px: c.width_px,
+            height_px: c.height_px,
+            m_per_px: c.m_per_px,
+        }
     }
 }
 
@@ -88,7 +92,12 @@ pub struct StartParams {
 
 impl Default for StartParams {
     fn default() -> Self {
-        Self { walker_x_m: 5.0, walker_y_m: 5.0, walker_heading_rad: 0.0, robot_heading_rad: 0.0 }
+        Self {
+            walker_x_m: 5.0,
+            walker_y_m: 5.0,
+            walker_heading_rad: 0.0,
+            robot_heading_rad: 0.0,
+        }
     }
 }
 
@@ -126,7 +135,10 @@ impl Scenario {
             "atta" => Ok(Self::atta()),
             "isopod" => Ok(Self::isopod()),
             "homogeneous" => Ok(Self::homogeneous()),
-            _ => Err(SimError::UnknownScenario { name: name.to_string(), known: PRESETS.join(", ") }),
+            _ => Err(SimError::UnknownScenario {
+                name: name.to_string(),
+                known: PRESETS.join(", "),
+            }),
         }
     }
 
@@ -153,14 +165,20 @@ impl Scenario {
         floor.lcd.enabled = true;
         floor.lcd.centre_x_m = 5.0;
         floor.lcd.centre_y_m = 5.0;
-        let (hw, hh) = (0.5 * floor.lcd.width_m - floor.lcd.bezel_m, 0.5 * floor.lcd.height_m - floor.lcd.bezel_m);
+        let (hw, hh) = (
+            0.5 * floor.lcd.width_m - floor.lcd.bezel_m,
+            0.5 * floor.lcd.height_m - floor.lcd.bezel_m,
+        );
         let margin = 0.02;
         let walker = VirtualWalkerParams {
             bounds_min: [5.0 - hw + margin, 5.0 - hh + margin],
             bounds_max: [5.0 + hw - margin, 5.0 + hh - margin],
             ..VirtualWalkerParams::default()
         };
-        Self { floor, ..Self::base("lcd", 360.0, WalkerParams::Virtual(walker)) }
+        Self {
+            floor,
+            ..Self::base("lcd", 360.0, WalkerParams::Virtual(walker))
+        }
     }
 
     /// An *Atta insularis* worker: about 10 m in 10 min on concrete.
@@ -178,15 +196,35 @@ impl Scenario {
             pause_mean_s: 2.0,
             ..CrwParams::default()
         };
-        let floor = FloorParams { pattern: PatternKind::Wood, feature_size_m: 0.003, ..FloorParams::default() };
-        let body = BodyParams { length_m: 0.012, width_m: 0.006, level: 45.0, legs: false };
-        Self { floor, body, ..Self::base("isopod", 675.0, WalkerParams::Crw(walker)) }
+        let floor = FloorParams {
+            pattern: PatternKind::Wood,
+            feature_size_m: 0.003,
+            ..FloorParams::default()
+        };
+        let body = BodyParams {
+            length_m: 0.012,
+            width_m: 0.006,
+            level: 45.0,
+            legs: false,
+        };
+        Self {
+            floor,
+            body,
+            ..Self::base("isopod", 675.0, WalkerParams::Crw(walker))
+        }
     }
 
     /// The ant on a nearly uniform floor, where visual odometry has little to hold on to.
     pub fn homogeneous() -> Self {
-        let floor = FloorParams { pattern: PatternKind::Homogeneous, mean_level: 150.0, ..FloorParams::default() };
-        Self { floor, ..Self::base("homogeneous", 600.0, WalkerParams::Crw(CrwParams::default())) }
+        let floor = FloorParams {
+            pattern: PatternKind::Homogeneous,
+            mean_level: 150.0,
+            ..FloorParams::default()
+        };
+        Self {
+            floor,
+            ..Self::base("homogeneous", 600.0, WalkerParams::Crw(CrwParams::default()))
+        }
     }
 
     /// Checks every value; the error names the offending key.
@@ -194,12 +232,27 @@ impl Scenario {
         crate::floor::positive("duration_s", self.duration_s)?;
         crate::floor::positive("fps", self.fps)?;
         if self.fps > 1000.0 {
-            return Err(SimError::invalid("fps", format!("{} frames per second is more than 1000", self.fps)));
+            return Err(SimError::invalid(
+                "fps",
+                format!("{} frames per second is more than 1000", self.fps),
+            ));
         }
         self.camera.model()?;
         self.sensor.validate(1.0 / self.fps)?;
         self.floor.validate()?;
         self.walker.validate()?;
+        if let WalkerParams::Virtual(screen) = &self.walker {
+            let start = geometry::Vec2::new(self.start.walker_x_m, self.start.walker_y_m);
+            if !screen.contains(start) {
+                return Err(SimError::invalid(
+                    "start.walker_x_m",
+                    format!(
+                        "the walker starts at ({}, {}), outside the virtual walker's bounds {:?}..{:?}",
+                        start.x, start.y, screen.bounds_min, screen.bounds_max
+                    ),
+                ));
+            }
+        }
         self.body.validate()?;
         fn robot_err(field: &'static str) -> impl Fn(robot::RobotError) -> SimError {
             move |e| SimError::invalid(format!("robot.{field}"), e.to_string())
@@ -232,10 +285,22 @@ impl Scenario {
         toml::to_string_pretty(self).unwrap_or_else(|e| format!("# cannot serialise scenario: {e}\n"))
     }
 
-    /// `preset` with the overrides of the TOML file at `path`, validated.
+    /// `preset` with the overrides of the TOML file at `path`, validated. A
+    /// relative replay path is taken from the scenario file's folder.
     pub fn load_overrides(preset: &str, path: &Path) -> Result<Self, SimError> {
-        let text = std::fs::read_to_string(path).map_err(|source| SimError::Io { path: path.to_path_buf(), source })?;
-        Self::from_overrides(Self::preset(preset)?, &text, path)
+        let text = std::fs::read_to_string(path).map_err(|source| SimError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        let mut scenario = Self::from_overrides(Self::preset(preset)?, &text, path)?;
+        if let WalkerParams::Replay(replay) = &mut scenario.walker {
+            if replay.path.is_relative() {
+                if let Some(folder) = path.parent() {
+                    replay.path = folder.join(&replay.path);
+                }
+            }
+        }
+        Ok(scenario)
     }
 
     /// `base` with the overrides in `text` (read from `path`, named in errors), validated.
@@ -261,6 +326,9 @@ mod tests {
     #[test]
     fn unknown_preset_lists_the_known_ones() {
         let e = Scenario::preset("bee").unwrap_err().to_string();
-        assert!(e.contains("bee") && e.contains("atta") && e.contains("lcd"), "{e}");
+        assert!(
+            e.contains("bee") && e.contains("atta") && e.contains("lcd"),
+            "{e}"
+        );
     }
 }

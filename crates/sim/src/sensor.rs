@@ -114,6 +114,26 @@ impl SensorParams {
     }
 }
 
+/// One exposure: the camera's ground pose when it starts and ends, and the
+/// frame's index (which seeds its sensor noise).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Exposure {
+    pub start: Pose2,
+    pub end: Pose2,
+    pub frame_index: u64,
+}
+
+impl Exposure {
+    /// A camera standing still at `pose`.
+    pub fn still(pose: Pose2, frame_index: u64) -> Self {
+        Self {
+            start: pose,
+            end: pose,
+            frame_index,
+        }
+    }
+}
+
 /// Renders frames into buffers it owns; allocation happens only in [`Renderer::new`].
 pub struct Renderer {
     camera: CameraModel,
@@ -137,10 +157,35 @@ pub struct Renderer {
 /// The normal distribution's quantile function, Φ⁻¹(p) for 0 < p < 1
 /// (Acklam's rational approximation, relative error below 1.2e-9).
 fn normal_quantile(p: f64) -> f64 {
-    const A: [f64; 6] = [-3.969_683_028_665_376e1, 2.209_460_984_245_205e2, -2.759_285_104_469_687e2, 1.383_577_518_672_69e2, -3.066_479_806_614_716e1, 2.506_628_277_459_239];
-    const B: [f64; 5] = [-5.447_609_879_822_406e1, 1.615_858_368_580_409e2, -1.556_989_798_598_866e2, 6.680_131_188_771_972e1, -1.328_068_155_288_572e1];
-    const C: [f64; 6] = [-7.784_894_002_430_293e-3, -3.223_964_580_411_365e-1, -2.400_758_277_161_838, -2.549_732_539_343_734, 4.374_664_141_464_968, 2.938_163_982_698_783];
-    const D: [f64; 4] = [7.784_695_709_041_462e-3, 3.224_671_290_700_398e-1, 2.445_134_137_142_996, 3.754_408_661_907_416];
+    const A: [f64; 6] = [
+        -3.969_683_028_665_376e1,
+        2.209_460_984_245_205e2,
+        -2.759_285_104_469_687e2,
+        1.383_577_518_672_69e2,
+        -3.066_479_806_614_716e1,
+        2.506_628_277_459_239,
+    ];
+    const B: [f64; 5] = [
+        -5.447_609_879_822_406e1,
+        1.615_858_368_580_409e2,
+        -1.556_989_798_598_866e2,
+        6.680_131_188_771_972e1,
+        -1.328_068_155_288_572e1,
+    ];
+    const C: [f64; 6] = [
+        -7.784_894_002_430_293e-3,
+        -3.223_964_580_411_365e-1,
+        -2.400_758_277_161_838,
+        -2.549_732_539_343_734,
+        4.374_664_141_464_968,
+        2.938_163_982_698_783,
+    ];
+    const D: [f64; 4] = [
+        7.784_695_709_041_462e-3,
+        3.224_671_290_700_398e-1,
+        2.445_134_137_142_996,
+        3.754_408_661_907_416,
+    ];
     let tail = |q: f64| {
         (((((C[0] * q + C[1]) * q + C[2]) * q + C[3]) * q + C[4]) * q + C[5])
             / ((((D[0] * q + D[1]) * q + D[2]) * q + D[3]) * q + 1.0)
@@ -160,7 +205,11 @@ fn normal_quantile(p: f64) -> f64 {
 impl Renderer {
     pub fn new(camera: CameraModel, params: &SensorParams, seed: u64) -> Self {
         let (contrast, noise, vignetting) = if params.infrared {
-            (0.45, 2.0 * params.noise_sigma_level, (params.vignetting * 1.5).min(0.9))
+            (
+                0.45,
+                2.0 * params.noise_sigma_level,
+                (params.vignetting * 1.5).min(0.9),
+            )
         } else {
             (1.0, params.noise_sigma_level, params.vignetting)
         };
@@ -170,7 +219,8 @@ impl Renderer {
         let mut pixel_gain = Vec::with_capacity(w * h);
         for v in 0..h {
             for u in 0..w {
-                let r2 = (u as f64 - camera.principal_u_px).powi(2) + (v as f64 - camera.principal_v_px).powi(2);
+                let r2 =
+                    (u as f64 - camera.principal_u_px).powi(2) + (v as f64 - camera.principal_v_px).powi(2);
                 let falloff = 1.0 - vignetting * r2 / corner_r2.max(1.0);
                 pixel_gain.push((params.gain * contrast * falloff / 16.0) as f32);
             }
@@ -211,11 +261,10 @@ impl Renderer {
         cache: &mut TextureCache,
         body: &WalkerBody,
         walker: &Pose2,
-        start: &Pose2,
-        end: &Pose2,
-        frame_index: u64,
+        exposure: &Exposure,
         out: &mut [u8],
     ) -> Result<(), SimError> {
+        let (start, end) = (&exposure.start, &exposure.end);
         let n = self.blur_samples(start, end);
         let origin = self.ensure_texture(cache, start, end)?;
         if n == 1 {
@@ -244,13 +293,18 @@ impl Renderer {
                 *r = ((u32::from(*sum) * reciprocal + 32_768) >> 16) as u16;
             }
         }
-        self.expose(frame_index, out);
+        self.expose(exposure.frame_index, out);
         Ok(())
     }
 
     /// Makes the texture cover both end views; returns the texel at the
     /// box's lower corner, the origin of the sampler's relative coordinates.
-    fn ensure_texture(&self, cache: &mut TextureCache, start: &Pose2, end: &Pose2) -> Result<(i64, i64), SimError> {
+    fn ensure_texture(
+        &self,
+        cache: &mut TextureCache,
+        start: &Pose2,
+        end: &Pose2,
+    ) -> Result<(i64, i64), SimError> {
         let c = &self.camera;
         let t = cache.floor().texel_m();
         let (w, h) = (f64::from(c.width_px) - 0.5, f64::from(c.height_px) - 0.5);
@@ -281,13 +335,16 @@ impl Renderer {
         let frame_key = splitmix64(self.noise_key ^ frame_index) as u32;
         let offset = self.offset;
         let table = &self.noise_table[..65_536];
-        let pixels = out.chunks_exact_mut(2).zip(self.radiance.chunks_exact(2)).zip(self.pixel_gain.chunks_exact(2));
+        let pixels = out
+            .chunks_exact_mut(2)
+            .zip(self.radiance.chunks_exact(2))
+            .zip(self.pixel_gain.chunks_exact(2));
         for (pair, ((o, r), g)) in pixels.enumerate() {
             // One hash, two 16-bit draws: one per pixel of the pair.
             let h = lowbias32(pair as u32 ^ frame_key);
             let noise = [table[(h & 0xFFFF) as usize], table[(h >> 16) as usize]];
             for k in 0..2 {
-                let value = (f32::from(r[k]) * g[k] + offset + noise[k]).max(0.0).min(255.0);
+                let value = (f32::from(r[k]) * g[k] + offset + noise[k]).clamp(0.0, 255.0);
                 o[k] = ((value + ROUND).to_bits() & 0xFF) as u8;
             }
         }
@@ -296,7 +353,13 @@ impl Renderer {
 
 /// Samples the floor at every pixel centre of `camera` at `pose` into `out`
 /// (sixteenths of a grey level), one bilinear span per row.
-fn sample_floor(camera: &CameraModel, cache: &TextureCache, origin: (i64, i64), pose: &Pose2, out: &mut [u16]) {
+fn sample_floor(
+    camera: &CameraModel,
+    cache: &TextureCache,
+    origin: (i64, i64),
+    pose: &Pose2,
+    out: &mut [u16],
+) {
     let t = cache.floor().texel_m();
     let to_fixed = |v: f64| (v * 65_536.0).round() as i32;
     let (s, co) = pose.theta.sin_cos();
@@ -304,7 +367,10 @@ fn sample_floor(camera: &CameraModel, cache: &TextureCache, origin: (i64, i64), 
     let du = (to_fixed(co * k), to_fixed(s * k));
     let (dv_x, dv_y) = (s * k, -co * k);
     let first = camera.pixel_to_ground(pose, Vec2::ZERO);
-    let (ox, oy) = (first.x / t - 0.5 - origin.0 as f64, first.y / t - 0.5 - origin.1 as f64);
+    let (ox, oy) = (
+        first.x / t - 0.5 - origin.0 as f64,
+        first.y / t - 0.5 - origin.1 as f64,
+    );
     for (v, row) in out.chunks_exact_mut(camera.width_px as usize).enumerate() {
         let vf = v as f64;
         let start = (to_fixed(ox + vf * dv_x), to_fixed(oy + vf * dv_y));
@@ -347,12 +413,24 @@ mod tests {
 
     #[test]
     fn noise_has_zero_mean_and_the_stated_spread() {
-        let params = SensorParams { vignetting: 0.0, noise_sigma_level: 3.0, ..SensorParams::default() };
+        let params = SensorParams {
+            vignetting: 0.0,
+            noise_sigma_level: 3.0,
+            ..SensorParams::default()
+        };
         let (mut cache, mut renderer, body) = rig(&params);
         let pose = Pose2::IDENTITY;
         let far_walker = Pose2::new(10.0, 10.0, 0.0);
         let mut out = vec![0u8; 512 * 512];
-        renderer.render(&mut cache, &body, &far_walker, &pose, &pose, 9, &mut out).unwrap();
+        renderer
+            .render(
+                &mut cache,
+                &body,
+                &far_walker,
+                &Exposure::still(pose, 9),
+                &mut out,
+            )
+            .unwrap();
         let n = out.len() as f64;
         let mean = out.iter().map(|&p| f64::from(p)).sum::<f64>() / n;
         let var = out.iter().map(|&p| (f64::from(p) - mean).powi(2)).sum::<f64>() / n;
@@ -361,9 +439,25 @@ mod tests {
         assert!((var - (9.0 + 1.0 / 12.0)).abs() < 0.1, "variance {var}");
         // A new frame draws new noise; the same frame index the same noise.
         let mut again = vec![0u8; 512 * 512];
-        renderer.render(&mut cache, &body, &far_walker, &pose, &pose, 10, &mut again).unwrap();
+        renderer
+            .render(
+                &mut cache,
+                &body,
+                &far_walker,
+                &Exposure::still(pose, 10),
+                &mut again,
+            )
+            .unwrap();
         assert_ne!(out, again);
-        renderer.render(&mut cache, &body, &far_walker, &pose, &pose, 9, &mut again).unwrap();
+        renderer
+            .render(
+                &mut cache,
+                &body,
+                &far_walker,
+                &Exposure::still(pose, 9),
+                &mut again,
+            )
+            .unwrap();
         assert_eq!(out, again);
     }
 
@@ -374,13 +468,27 @@ mod tests {
         let walker = Pose2::new(0.3, 0.1, 1.0);
         let mut first = vec![0u8; 512 * 512];
         let mut reused = vec![0u8; 512 * 512];
-        renderer.render(&mut cache, &body, &walker, &a, &a, 1, &mut first).unwrap();
-        renderer.render(&mut cache, &body, &walker, &a, &a, 1, &mut reused).unwrap();
+        renderer
+            .render(&mut cache, &body, &walker, &Exposure::still(a, 1), &mut first)
+            .unwrap();
+        renderer
+            .render(&mut cache, &body, &walker, &Exposure::still(a, 1), &mut reused)
+            .unwrap();
         assert_eq!(first, reused);
-        renderer.render(&mut cache, &body, &walker, &b, &b, 1, &mut reused).unwrap();
+        renderer
+            .render(&mut cache, &body, &walker, &Exposure::still(b, 1), &mut reused)
+            .unwrap();
         assert_ne!(first, reused);
         let (mut fresh_cache, mut fresh_renderer, _) = rig(&SensorParams::default());
-        fresh_renderer.render(&mut fresh_cache, &body, &walker, &a, &a, 1, &mut reused).unwrap();
+        fresh_renderer
+            .render(
+                &mut fresh_cache,
+                &body,
+                &walker,
+                &Exposure::still(a, 1),
+                &mut reused,
+            )
+            .unwrap();
         assert_eq!(first, reused);
     }
 
@@ -398,13 +506,25 @@ mod tests {
     #[test]
     fn rejects_bad_sensor_settings() {
         let interval = 1.0 / 30.0;
-        let bad = SensorParams { exposure_s: 0.05, ..SensorParams::default() };
+        let bad = SensorParams {
+            exposure_s: 0.05,
+            ..SensorParams::default()
+        };
         assert!(bad.validate(interval).is_err());
-        let bad = SensorParams { delay_s: 0.001, ..SensorParams::default() };
+        let bad = SensorParams {
+            delay_s: 0.001,
+            ..SensorParams::default()
+        };
         assert!(bad.validate(interval).is_err());
-        let bad = SensorParams { vignetting: 1.0, ..SensorParams::default() };
+        let bad = SensorParams {
+            vignetting: 1.0,
+            ..SensorParams::default()
+        };
         assert!(bad.validate(interval).is_err());
-        let bad = SensorParams { max_blur_samples: 17, ..SensorParams::default() };
+        let bad = SensorParams {
+            max_blur_samples: 17,
+            ..SensorParams::default()
+        };
         assert!(bad.validate(interval).is_err());
         assert!(SensorParams::default().validate(interval).is_ok());
     }

@@ -17,7 +17,7 @@ use crate::body::WalkerBody;
 use crate::floor::{Floor, TextureCache};
 use crate::physics::RobotPhysics;
 use crate::scenario::Scenario;
-use crate::sensor::Renderer;
+use crate::sensor::{Exposure, Renderer};
 use crate::walker::{WalkerModel, WalkerState};
 use crate::SimError;
 use geometry::{CameraModel, Pose2, Vec2};
@@ -82,7 +82,12 @@ impl Simulator {
         let first = walker.state();
         let camera_pose = Pose2::new(first.position.x, first.position.y, start.robot_heading_rad);
         let robot_pose = mount.robot_pose(&camera_pose);
-        let physics = RobotPhysics::new(scenario.robot.drive, &scenario.robot.physics, robot_pose, scenario.seed)?;
+        let physics = RobotPhysics::new(
+            scenario.robot.drive,
+            &scenario.robot.physics,
+            robot_pose,
+            scenario.seed,
+        )?;
         let floor = Floor::new(&scenario.floor, scenario.seed)?;
         let view_diagonal_m = camera.view_width_m().hypot(camera.view_height_m());
         let cache = TextureCache::new(floor, view_diagonal_m / scenario.floor.texel_m + 64.0)?;
@@ -199,15 +204,13 @@ impl Simulator {
         let camera_mid = self.mount.camera_pose(&robot_mid);
         let pixel_count = self.camera.width_px as usize * self.camera.height_px as usize;
         let mut pixels = self.spare_buffers.pop().unwrap_or_else(|| vec![0; pixel_count]);
-        self.renderer.render(
-            &mut self.cache,
-            &self.body,
-            &walker_pose,
-            &self.mount.camera_pose(&robot_start),
-            &self.mount.camera_pose(&robot_end),
-            index,
-            &mut pixels,
-        )?;
+        let exposure = Exposure {
+            start: self.mount.camera_pose(&robot_start),
+            end: self.mount.camera_pose(&robot_end),
+            frame_index: index,
+        };
+        self.renderer
+            .render(&mut self.cache, &self.body, &walker_pose, &exposure, &mut pixels)?;
         if self.ready.len() >= MAX_QUEUED_FRAMES {
             if let Some(old) = self.ready.pop_front() {
                 self.spare_buffers.push(old.pixels);

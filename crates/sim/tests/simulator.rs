@@ -204,7 +204,10 @@ fn frame_stats(scenario: &Scenario) -> (f64, f64, f64, f64) {
     let mean = px.iter().sum::<f64>() / px.len() as f64;
     let sd = (px.iter().map(|p| (p - mean).powi(2)).sum::<f64>() / px.len() as f64).sqrt();
     let block_mean = |u0: usize, v0: usize| {
-        let sum: f64 = (v0..v0 + 32).flat_map(|v| (u0..u0 + 32).map(move |u| v * 512 + u)).map(|i| px[i]).sum();
+        let sum: f64 = (v0..v0 + 32)
+            .flat_map(|v| (u0..u0 + 32).map(move |u| v * 512 + u))
+            .map(|i| px[i])
+            .sum();
         sum / 1024.0
     };
     let (centre, corner) = (block_mean(240, 240), block_mean(0, 0));
@@ -254,12 +257,19 @@ fn the_floor_does_not_repeat() {
         let mut frame = Frame::new(512, 512);
         sim.next_frame(&mut frame).unwrap();
         // Horizontal differences: the small features, which visual odometry uses.
-        frame.pixels.windows(2).map(|p| f64::from(p[1]) - f64::from(p[0])).collect::<Vec<_>>()
+        frame
+            .pixels
+            .windows(2)
+            .map(|p| f64::from(p[1]) - f64::from(p[0]))
+            .collect::<Vec<_>>()
     };
     let a = grab(2.0);
     for x in [2.5, 3.0, 4.0, 7.5] {
         let b = grab(x);
-        let (ma, mb) = (a.iter().sum::<f64>() / a.len() as f64, b.iter().sum::<f64>() / b.len() as f64);
+        let (ma, mb) = (
+            a.iter().sum::<f64>() / a.len() as f64,
+            b.iter().sum::<f64>() / b.len() as f64,
+        );
         let cov: f64 = a.iter().zip(&b).map(|(p, q)| (p - ma) * (q - mb)).sum();
         let va: f64 = a.iter().map(|p| (p - ma).powi(2)).sum();
         let vb: f64 = b.iter().map(|q| (q - mb).powi(2)).sum();

@@ -65,10 +65,13 @@ impl FloorParams {
         positive("floor.feature_size_m", self.feature_size_m)?;
         positive("floor.plank_width_m", self.plank_width_m)?;
         positive("floor.texel_m", self.texel_m)?;
-        if !(self.texel_m <= 0.005) {
+        if self.texel_m > 0.005 {
             return Err(SimError::invalid(
                 "floor.texel_m",
-                format!("{} m is coarser than 5 mm; the floor would look blocky", self.texel_m),
+                format!(
+                    "{} m is coarser than 5 mm; the floor would look blocky",
+                    self.texel_m
+                ),
             ));
         }
         level("floor.mean_level", self.mean_level)?;

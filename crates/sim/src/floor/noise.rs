@@ -8,6 +8,8 @@
 //! feature size). Cost: one gradient-noise sample is four hashes and a
 //! quintic blend (~10 ns); a Worley sample is nine hashes.
 
+use std::f64::consts::FRAC_1_SQRT_2;
+
 use crate::rng::splitmix64;
 
 /// Hash of an integer lattice point under `key`.
@@ -32,19 +34,19 @@ const GRADIENTS: [(f64, f64); 16] = {
     let c = [
         1.0,
         0.923_879_532_511_286_7,
-        0.707_106_781_186_547_6,
+        FRAC_1_SQRT_2,
         0.382_683_432_365_089_8,
         0.0,
         -0.382_683_432_365_089_8,
-        -0.707_106_781_186_547_6,
+        -FRAC_1_SQRT_2,
         -0.923_879_532_511_286_7,
         -1.0,
         -0.923_879_532_511_286_7,
-        -0.707_106_781_186_547_6,
+        -FRAC_1_SQRT_2,
         -0.382_683_432_365_089_8,
         0.0,
         0.382_683_432_365_089_8,
-        0.707_106_781_186_547_6,
+        FRAC_1_SQRT_2,
         0.923_879_532_511_286_7,
     ];
     let mut k = 0;

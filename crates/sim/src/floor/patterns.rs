@@ -65,7 +65,8 @@ impl Pattern {
         let c = self.contrast;
         match self.kind {
             PatternKind::Concrete => {
-                self.mean + c * (22.0 * fbm(x / 0.25, y / 0.25, 3, k) + 10.0 * fbm(x / 0.05, y / 0.05, 2, k ^ 1))
+                self.mean
+                    + c * (22.0 * fbm(x / 0.25, y / 0.25, 3, k) + 10.0 * fbm(x / 0.05, y / 0.05, 2, k ^ 1))
             }
             PatternKind::Gravel => self.mean + c * 14.0 * fbm(x / 0.2, y / 0.2, 2, k),
             PatternKind::Wood => self.mean + c * 8.0 * fbm(x / 0.5, y / 0.5, 2, k),
@@ -91,7 +92,11 @@ impl Pattern {
                     let radius = 0.15 + 0.4 * unit_f64(stone.id.rotate_left(17));
                     let inside = 1.0 - smoothstep(radius - 0.1, radius + 0.05, stone.nearest);
                     let tone = unit_f64(stone.id.rotate_left(33));
-                    let shade = if u < 0.22 { -15.0 - 35.0 * tone } else { 10.0 + 30.0 * tone };
+                    let shade = if u < 0.22 {
+                        -15.0 - 35.0 * tone
+                    } else {
+                        10.0 + 30.0 * tone
+                    };
                     aggregate = inside * shade;
                 }
                 // Pores: where the fine grain is at its darkest.
@@ -121,7 +126,11 @@ impl Pattern {
                 let lines = 7.0 * strength * (std::f64::consts::TAU * (y + warp) / f).sin();
                 let streaks = 10.0 * fbm(x / (12.0 * f), y / (1.2 * f), 2, plank ^ 1);
                 let pore = worley(x / (2.5 * f), y / (0.6 * f), plank ^ 3);
-                let pores = if unit_f64(pore.id) < 0.12 { -30.0 * (1.0 - smoothstep(0.1, 0.3, pore.nearest)) } else { 0.0 };
+                let pores = if unit_f64(pore.id) < 0.12 {
+                    -30.0 * (1.0 - smoothstep(0.1, 0.3, pore.nearest))
+                } else {
+                    0.0
+                };
                 let grain = lines + streaks + pores;
                 let dist_seam_y = (y - row * w).min((row + 1.0) * w - y);
                 let along = x + stagger - seg * plank_length;

@@ -150,7 +150,8 @@ impl TextureCache {
                         let (ci, fi) = ((di / COARSE) as usize, (di % COARSE) as f64 / COARSE as f64);
                         let c = &self.coarse;
                         let top = c[cj * n + ci] + fi * (c[cj * n + ci + 1] - c[cj * n + ci]);
-                        let bottom = c[(cj + 1) * n + ci] + fi * (c[(cj + 1) * n + ci + 1] - c[(cj + 1) * n + ci]);
+                        let bottom =
+                            c[(cj + 1) * n + ci] + fi * (c[(cj + 1) * n + ci + 1] - c[(cj + 1) * n + ci]);
                         top + fj * (bottom - top) + self.floor.pattern.small(x, y)
                     }
                 };
@@ -250,7 +251,10 @@ mod tests {
             let mut worst = 0.0f64;
             for j in (j0..j0 + 200).step_by(7) {
                 for i in (i0..i0 + 200).step_by(5) {
-                    let want = c.floor().radiance((i as f64 + 0.5) * t, (j as f64 + 0.5) * t).clamp(0.0, 255.0);
+                    let want = c
+                        .floor()
+                        .radiance((i as f64 + 0.5) * t, (j as f64 + 0.5) * t)
+                        .clamp(0.0, 255.0);
                     worst = worst.max((f64::from(c.texel(i, j)) - want).abs());
                 }
             }

@@ -88,7 +88,7 @@ impl WalkerParams {
     /// Fails on invalid parameters, on a virtual walker whose start lies
     /// outside its screen, and on an unreadable or malformed replay file.
     pub fn build(&self, seed: u64, start: Pose2) -> Result<Box<dyn WalkerModel>, SimError> {
-        require_finite_pose("walker.start", start)?;
+        require_finite_pose("start.walker_x_m", start)?;
         Ok(match self {
             WalkerParams::Virtual(p) => Box::new(VirtualWalker::new(p, seed, start)?),
             WalkerParams::Crw(p) => Box::new(CrwWalker::new(p, seed, start)?),
@@ -137,6 +137,32 @@ pub(crate) fn require_finite_pose(field: &str, pose: Pose2) -> Result<(), SimErr
 /// True when `time_s` should move a model at time `now_s` forward.
 pub(crate) fn is_later(time_s: f64, now_s: f64) -> bool {
     time_s.is_finite() && time_s > now_s
+}
+
+impl WalkerParams {
+    /// The model names a scenario's `walker.model` accepts.
+    pub const MODELS: [&'static str; 4] = ["virtual", "crw", "levy", "replay"];
+
+    /// The default parameters of the model called `model`.
+    pub fn defaults_for(model: &str) -> Option<Self> {
+        match model {
+            "virtual" => Some(WalkerParams::Virtual(VirtualWalkerParams::default())),
+            "crw" => Some(WalkerParams::Crw(CrwParams::default())),
+            "levy" => Some(WalkerParams::Levy(LevyParams::default())),
+            "replay" => Some(WalkerParams::Replay(ReplayParams::default())),
+            _ => None,
+        }
+    }
+
+    /// The model's name, as `walker.model` spells it.
+    pub fn model_name(&self) -> &'static str {
+        match self {
+            WalkerParams::Virtual(_) => "virtual",
+            WalkerParams::Crw(_) => "crw",
+            WalkerParams::Levy(_) => "levy",
+            WalkerParams::Replay(_) => "replay",
+        }
+    }
 }
 
 #[cfg(test)]
@@ -240,7 +266,7 @@ mod tests {
             .build(1, Pose2::new(f64::NAN, 0.0, 0.0))
             .err()
             .unwrap();
-        assert_eq!(field_of(err), "walker.start");
+        assert_eq!(field_of(err), "start.walker_x_m");
     }
 
     #[test]
@@ -251,32 +277,6 @@ mod tests {
         for t in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY, 0.5, 1.0] {
             w.advance_to(t);
             assert_eq!(w.state(), s, "{t}");
-        }
-    }
-}
-
-impl WalkerParams {
-    /// The model names a scenario's `walker.model` accepts.
-    pub const MODELS: [&'static str; 4] = ["virtual", "crw", "levy", "replay"];
-
-    /// The default parameters of the model called `model`.
-    pub fn defaults_for(model: &str) -> Option<Self> {
-        match model {
-            "virtual" => Some(WalkerParams::Virtual(VirtualWalkerParams::default())),
-            "crw" => Some(WalkerParams::Crw(CrwParams::default())),
-            "levy" => Some(WalkerParams::Levy(LevyParams::default())),
-            "replay" => Some(WalkerParams::Replay(ReplayParams::default())),
-            _ => None,
-        }
-    }
-
-    /// The model's name, as `walker.model` spells it.
-    pub fn model_name(&self) -> &'static str {
-        match self {
-            WalkerParams::Virtual(_) => "virtual",
-            WalkerParams::Crw(_) => "crw",
-            WalkerParams::Levy(_) => "levy",
-            WalkerParams::Replay(_) => "replay",
         }
     }
 }

@@ -703,7 +703,7 @@ impl ReplayWalker {
     /// Replays `track` (`params.path` and `params.pixels_per_m` are unused).
     pub fn from_track(track: &Track, params: &ReplayParams, start: Pose2) -> Result<Self, SimError> {
         params.validate_motion()?;
-        super::require_finite_pose("walker.start", start)?;
+        super::require_finite_pose("start.walker_x_m", start)?;
         let (moving, headings) = motion(
             &track.times_s,
             &track.points,

@@ -117,7 +117,8 @@ impl VirtualWalkerParams {
         Ok(())
     }
 
-    fn contains(&self, p: Vec2) -> bool {
+    /// Whether `p` lies inside the bounds (edges included).
+    pub fn contains(&self, p: Vec2) -> bool {
         p.x >= self.bounds_min[0]
             && p.x <= self.bounds_max[0]
             && p.y >= self.bounds_min[1]
@@ -145,7 +146,7 @@ impl VirtualWalker {
         let position = start.translation();
         if !start.is_finite() || !params.contains(position) {
             return Err(SimError::invalid(
-                "walker.start",
+                "start.walker_x_m",
                 format!(
                     "({}, {}) lies outside the virtual walker's bounds {:?}..{:?}",
                     start.x, start.y, params.bounds_min, params.bounds_max
@@ -374,7 +375,7 @@ mod tests {
         }
         let outside = VirtualWalker::new(&VirtualWalkerParams::default(), 1, Pose2::new(2.0, 0.0, 0.0));
         match outside {
-            Err(SimError::InvalidParameter { field, .. }) => assert_eq!(field, "walker.start"),
+            Err(SimError::InvalidParameter { field, .. }) => assert_eq!(field, "start.walker_x_m"),
             other => panic!("{:?}", other.map(|w| w.state())),
         }
     }

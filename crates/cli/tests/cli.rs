@@ -1,0 +1,202 @@
+//! The `walkertrack` command as a user runs it.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn walkertrack(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_walkertrack"))
+        .args(args)
+        .output()
+        .expect("the binary runs")
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("walkertrack-cli-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+#[test]
+fn sim_frames_writes_frames_and_truth() {
+    let dir = scratch("frames");
+    let out = dir.join("run");
+    let o = walkertrack(&[
+        "sim-frames",
+        "--scenario",
+        "atta",
+        "--seed",
+        "5",
+        "--frames",
+        "12",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    for k in 0..12 {
+        let png = out.join(format!("frame_{k:06}.png"));
+        let bytes = std::fs::read(&png).unwrap();
+        assert_eq!(&bytes[1..4], b"PNG", "{}", png.display());
+    }
+    let truth = std::fs::read_to_string(out.join("truth.csv")).unwrap();
+    let mut lines = truth.lines();
+    assert_eq!(
+        lines.next(),
+        Some("frame,t,walker_x,walker_y,walker_heading,robot_x,robot_y,robot_theta,camera_x,camera_y,camera_theta,walker_u,walker_v")
+    );
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|f| f.parse().unwrap()).collect())
+        .collect();
+    assert_eq!(rows.len(), 12);
+    assert!(rows.iter().all(|r| r.len() == 13));
+    // The walker starts under the camera's centre.
+    assert!(
+        (rows[0][11] - 255.5).abs() < 3.0 && (rows[0][12] - 255.5).abs() < 3.0,
+        "{:?}",
+        rows[0]
+    );
+    // The camera is w = 0.44 m ahead of the robot.
+    let (dx, dy) = (rows[5][8] - rows[5][5], rows[5][9] - rows[5][6]);
+    assert!((dx.hypot(dy) - 0.44).abs() < 1e-5);
+    // Same seed, same frames.
+    let again = dir.join("again");
+    let o = walkertrack(&[
+        "sim-frames",
+        "--scenario",
+        "atta",
+        "--seed",
+        "5",
+        "--frames",
+        "3",
+        "--out",
+        again.to_str().unwrap(),
+    ]);
+    assert!(o.status.success());
+    for k in 0..3 {
+        let name = format!("frame_{k:06}.png");
+        assert_eq!(
+            std::fs::read(out.join(&name)).unwrap(),
+            std::fs::read(again.join(&name)).unwrap()
+        );
+    }
+}
+
+#[test]
+fn an_occupied_out_folder_is_not_overwritten_unless_asked() {
+    let dir = scratch("occupied");
+    std::fs::write(dir.join("precious.csv"), "t,x,y\n").unwrap();
+    let args = [
+        "sim-frames",
+        "--scenario",
+        "lcd",
+        "--frames",
+        "2",
+        "--out",
+        dir.to_str().unwrap(),
+    ];
+    let o = walkertrack(&args);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("--overwrite"), "{}", stderr(&o));
+    assert!(!dir.join("frame_000000.png").exists());
+    let o = walkertrack(&[&args[..], &["--overwrite"]].concat());
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(dir.join("frame_000001.png").exists());
+}
+
+fn config_error(config: &str) -> String {
+    let dir = scratch(&format!("config-{}", config.len()));
+    let path = dir.join("bad.toml");
+    std::fs::write(&path, config).unwrap();
+    let out = dir.join("never");
+    let o = walkertrack(&[
+        "sim-frames",
+        "--scenario",
+        "atta",
+        "--config",
+        path.to_str().unwrap(),
+        "--frames",
+        "1",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(!o.status.success());
+    assert!(!out.exists(), "nothing is written for a bad configuration");
+    stderr(&o)
+}
+
+#[test]
+fn bad_scenario_files_name_file_line_and_key() {
+    let e = config_error("duration_s = 60\n[walker]\nspeed_m_s = 0.02\nwingspan_m = 0.01\n");
+    assert!(
+        e.contains("bad.toml:4") && e.contains("walker.wingspan_m") && e.contains("unknown key"),
+        "{e}"
+    );
+    let e = config_error("[body]\nlength_m = -0.01\n");
+    assert!(e.contains("bad.toml:2") && e.contains("body.length_m"), "{e}");
+    assert!(!e.contains("panicked"), "{e}");
+}
+
+#[test]
+fn a_malformed_replay_file_names_file_line_and_field() {
+    let dir = scratch("replay");
+    std::fs::write(dir.join("track.csv"), "t,x,y\n0,0,0\n0.1,0.001,0\n0.2,oops,0\n").unwrap();
+    let e = config_error(&format!(
+        "[walker]\nmodel = \"replay\"\npath = \"{}\"\n",
+        dir.join("track.csv").display()
+    ));
+    assert!(e.contains("track.csv:4") && e.contains("`x`"), "{e}");
+}
+
+#[test]
+fn a_replay_path_is_relative_to_the_scenario_file() {
+    let dir = scratch("relative");
+    let track: String = (0..50)
+        .map(|k| format!("{},{},0\n", f64::from(k) * 0.1, f64::from(k) * 0.001))
+        .collect();
+    std::fs::write(dir.join("track.csv"), format!("t,x,y\n{track}")).unwrap();
+    std::fs::write(
+        dir.join("replay.toml"),
+        "duration_s = 2\n[walker]\nmodel = \"replay\"\npath = \"track.csv\"\n",
+    )
+    .unwrap();
+    let out = dir.join("out");
+    let o = walkertrack(&[
+        "sim-frames",
+        "--scenario",
+        "atta",
+        "--config",
+        dir.join("replay.toml").to_str().unwrap(),
+        "--frames",
+        "3",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(Path::new(&out.join("truth.csv")).exists());
+}
+
+#[test]
+fn unknown_scenario_and_scenarios_listing() {
+    let o = walkertrack(&[
+        "sim-frames",
+        "--scenario",
+        "bee",
+        "--frames",
+        "1",
+        "--out",
+        "/tmp/never-walkertrack",
+    ]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("atta"), "{}", stderr(&o));
+    let o = walkertrack(&["scenarios"]);
+    let listing = String::from_utf8_lossy(&o.stdout);
+    for name in ["lcd", "atta", "isopod", "homogeneous"] {
+        assert!(listing.contains(name), "{listing}");
+    }
+    let o = walkertrack(&["scenarios", "--show", "lcd"]);
+    assert!(String::from_utf8_lossy(&o.stdout).contains("[floor.lcd]"));
+}
