@@ -72,6 +72,15 @@ struct Leg {
     half_width: f64,
 }
 
+/// A rectangle of pixels, bounds inclusive.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct PixelBox {
+    pub u0: usize,
+    pub v0: usize,
+    pub u1: usize,
+    pub v1: usize,
+}
+
 /// A body shape ready to draw, in its own frame (x forward, metres, origin
 /// at the silhouette's centroid).
 #[derive(Debug, Clone)]
@@ -196,9 +205,9 @@ impl WalkerBody {
         sum * (1.0 / count.max(1) as f64)
     }
 
-    /// Composites the body onto a radiance buffer (sixteenths of a grey
-    /// level, row-major, the camera's size) seen from `camera_pose`.
-    pub fn draw(&self, camera: &CameraModel, camera_pose: &Pose2, walker: &Pose2, radiance: &mut [u16]) {
+    /// The pixels the body may touch, `(u0, v0, u1, v1)` inclusive, or
+    /// `None` when it is out of the image.
+    pub fn pixel_box(&self, camera: &CameraModel, camera_pose: &Pose2, walker: &Pose2) -> Option<PixelBox> {
         let centre = camera.ground_to_pixel(camera_pose, walker.translation());
         let reach_px = self.reach_m / camera.m_per_px + 1.0;
         let (w, h) = (i64::from(camera.width_px), i64::from(camera.height_px));
@@ -206,9 +215,22 @@ impl WalkerBody {
         let u1 = ((centre.x + reach_px).ceil() as i64).min(w - 1);
         let v0 = ((centre.y - reach_px).floor() as i64).max(0);
         let v1 = ((centre.y + reach_px).ceil() as i64).min(h - 1);
-        if u0 > u1 || v0 > v1 {
+        (u0 <= u1 && v0 <= v1).then(|| PixelBox {
+            u0: u0 as usize,
+            v0: v0 as usize,
+            u1: u1 as usize,
+            v1: v1 as usize,
+        })
+    }
+
+    /// Composites the body onto a radiance buffer (sixteenths of a grey
+    /// level, row-major, the camera's size) seen from `camera_pose`.
+    pub fn draw(&self, camera: &CameraModel, camera_pose: &Pose2, walker: &Pose2, radiance: &mut [u16]) {
+        let Some(b) = self.pixel_box(camera, camera_pose, walker) else {
             return;
-        }
+        };
+        let (u0, v0, u1, v1) = (b.u0 as i64, b.v0 as i64, b.u1 as i64, b.v1 as i64);
+        let w = i64::from(camera.width_px);
         let to_body = walker.inverse().compose(camera_pose);
         let body_level = self.level * 16.0;
         for v in v0..=v1 {

@@ -181,16 +181,25 @@ impl Scenario {
         }
     }
 
-    /// An *Atta insularis* worker: about 10 m in 10 min on concrete.
+    /// An *Atta insularis* worker: about 10 m in 10 min on concrete. The
+    /// walking speed is set so that, with ~9 % of the time paused, the mean
+    /// speed is the paper's 1.7 cm/s.
     pub fn atta() -> Self {
-        Self::base("atta", 600.0, WalkerParams::Crw(CrwParams::default()))
+        Self::base("atta", 600.0, WalkerParams::Crw(Self::ant()))
+    }
+
+    fn ant() -> CrwParams {
+        CrwParams {
+            speed_m_s: 0.0187,
+            ..CrwParams::default()
+        }
     }
 
     /// An *Armadillidium* isopod: 19.7 m in 11.25 min, on wood planks; a
     /// broader, greyer body.
     pub fn isopod() -> Self {
         let walker = CrwParams {
-            speed_m_s: 0.031,
+            speed_m_s: 0.0305,
             heading_diffusion_rad2_s: 0.15,
             pause_rate_per_s: 0.02,
             pause_mean_s: 2.0,
@@ -320,6 +329,42 @@ mod tests {
             s.validate().unwrap_or_else(|e| panic!("{name}: {e}"));
             let back: Scenario = toml::from_str(&s.to_toml()).unwrap();
             assert_eq!(back, s, "{name}");
+        }
+    }
+
+    /// Path length of the preset's walker over its duration, sampled at the frame rate.
+    fn walked_m(s: &Scenario) -> f64 {
+        let start = geometry::Pose2::new(s.start.walker_x_m, s.start.walker_y_m, s.start.walker_heading_rad);
+        let mut walker = s.walker.build(s.seed, start).unwrap();
+        let frames = (s.duration_s * s.fps) as usize;
+        let mut last = walker.state().position;
+        let mut length = 0.0;
+        for k in 1..=frames {
+            walker.advance_to(k as f64 / s.fps);
+            let p = walker.state().position;
+            length += p.distance(last);
+            last = p;
+        }
+        length
+    }
+
+    #[test]
+    fn presets_walk_the_papers_distances() {
+        // lcd: ~7 m of generated track; atta: ~10 m in 10 min; isopod: 19.7 m in 11.25 min.
+        // One run varies by ~10 % (a few long bouts, each at its own speed): average 8 seeds.
+        for (name, want_m) in [("lcd", 7.0), ("atta", 10.2), ("isopod", 19.7)] {
+            let mut s = Scenario::preset(name).unwrap();
+            let runs: Vec<f64> = (1..=8)
+                .map(|seed| {
+                    s.seed = seed;
+                    walked_m(&s)
+                })
+                .collect();
+            let mean = runs.iter().sum::<f64>() / runs.len() as f64;
+            assert!(
+                (mean / want_m - 1.0).abs() < 0.06,
+                "{name}: walked {runs:.2?} m, want about {want_m} m"
+            );
         }
     }
 

@@ -16,7 +16,8 @@
 //!
 //! A camera that has not moved since the last frame sees the same floor:
 //! its sharp floor image is kept and reused, and only the walker and the
-//! sensor noise are drawn anew.
+//! sensor noise are drawn anew (the pixels under the walker are saved before
+//! it is drawn and put back after, so the floor image is never copied).
 //!
 //! `infrared = true` gives the low-contrast look of an IR camera at night:
 //! contrast cut to 45 % about mid-grey, twice the noise, stronger vignetting.
@@ -27,7 +28,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::body::WalkerBody;
+use crate::body::{PixelBox, WalkerBody};
 use crate::floor::TextureCache;
 use crate::rng::splitmix64;
 use crate::SimError;
@@ -143,14 +144,15 @@ pub struct Renderer {
     noise_table: Vec<f32>,
     /// Per-pixel gain (sensor gain x vignetting), per sixteenth of a grey level.
     pixel_gain: Vec<f32>,
-    /// One sharp rendering, sixteenths of a grey level.
+    /// The radiance reaching the sensor, sixteenths of a grey level. Between
+    /// frames it holds the sharp floor seen from `floor_key` (cache, origin
+    /// and pose), if any, without the walker.
     radiance: Vec<u16>,
+    floor_key: Option<(u64, (i64, i64), Pose2)>,
     /// The sum of the blur passes.
     scratch: Vec<u16>,
-    /// The sharp floor last seen without blur, and the cache and pose it
-    /// was sampled from.
-    still_floor: Vec<u16>,
-    still_floor_key: Option<(u64, (i64, i64), Pose2)>,
+    /// The floor under the walker, saved while the walker is drawn over it.
+    under_walker: Vec<u16>,
     noise_key: u64,
 }
 
@@ -234,9 +236,9 @@ impl Renderer {
                 .collect(),
             pixel_gain,
             radiance: vec![0; w * h],
+            floor_key: None,
             scratch: vec![0; w * h],
-            still_floor: vec![0; w * h],
-            still_floor_key: None,
+            under_walker: Vec::new(),
             noise_key: crate::rng::stream_key(seed, crate::rng::Stream::SensorNoise),
         }
     }
@@ -270,15 +272,23 @@ impl Renderer {
         if n == 1 {
             let mid = start.interpolate(end, 0.5);
             let key = Some((cache.id(), origin, mid));
-            if self.still_floor_key != key {
-                sample_floor(&self.camera, cache, origin, &mid, &mut self.still_floor);
-                self.still_floor_key = key;
+            if self.floor_key != key {
+                sample_floor(&self.camera, cache, origin, &mid, &mut self.radiance);
+                self.floor_key = key;
             }
-            self.radiance.copy_from_slice(&self.still_floor);
+            let walker_box = body.pixel_box(&self.camera, &mid, walker);
+            if let Some(b) = walker_box {
+                self.save_box(b);
+            }
             body.draw(&self.camera, &mid, walker, &mut self.radiance);
+            self.expose(exposure.frame_index, out);
+            if let Some(b) = walker_box {
+                self.restore_box(b);
+            }
         } else {
             // Average n sharp renderings at poses spread over the exposure
             // (n <= 16, so the sum of samples <= 4080 fits 16 bits).
+            self.floor_key = None;
             self.scratch.fill(0);
             for k in 0..n {
                 let pose = start.interpolate(end, (f64::from(k) + 0.5) / f64::from(n));
@@ -292,9 +302,27 @@ impl Renderer {
             for (r, sum) in self.radiance.iter_mut().zip(&self.scratch) {
                 *r = ((u32::from(*sum) * reciprocal + 32_768) >> 16) as u16;
             }
+            self.expose(exposure.frame_index, out);
         }
-        self.expose(exposure.frame_index, out);
         Ok(())
+    }
+
+    fn save_box(&mut self, b: PixelBox) {
+        let w = self.camera.width_px as usize;
+        self.under_walker.clear();
+        for v in b.v0..=b.v1 {
+            self.under_walker
+                .extend_from_slice(&self.radiance[v * w + b.u0..=v * w + b.u1]);
+        }
+    }
+
+    fn restore_box(&mut self, b: PixelBox) {
+        let w = self.camera.width_px as usize;
+        let width = b.u1 - b.u0 + 1;
+        for (row, v) in (b.v0..=b.v1).enumerate() {
+            self.radiance[v * w + b.u0..=v * w + b.u1]
+                .copy_from_slice(&self.under_walker[row * width..(row + 1) * width]);
+        }
     }
 
     /// Makes the texture cover both end views; returns the texel at the
