@@ -215,7 +215,7 @@ impl WalkerBody {
         let u1 = ((centre.x + reach_px).ceil() as i64).min(w - 1);
         let v0 = ((centre.y - reach_px).floor() as i64).max(0);
         let v1 = ((centre.y + reach_px).ceil() as i64).min(h - 1);
-        (u0 <= u1 && v0 <= v1).then(|| PixelBox {
+        (u0 <= u1 && v0 <= v1).then_some(PixelBox {
             u0: u0 as usize,
             v0: v0 as usize,
             u1: u1 as usize,
