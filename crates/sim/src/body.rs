@@ -13,7 +13,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::floor::{level, positive};
+use crate::validate::{grey_level, positive};
 use crate::SimError;
 use geometry::{CameraModel, Pose2, Vec2};
 
@@ -54,7 +54,7 @@ impl BodyParams {
                 ),
             ));
         }
-        level("body.level", self.level)
+        grey_level("body.level", self.level)
     }
 }
 

@@ -22,6 +22,7 @@ pub mod rng;
 pub mod scenario;
 pub mod sensor;
 pub mod simulator;
+mod validate;
 pub mod walker;
 
 pub use error::SimError;

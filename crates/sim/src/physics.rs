@@ -24,6 +24,7 @@ use rand_distr::StandardNormal;
 use serde::{Deserialize, Serialize};
 
 use crate::rng::{stream_rng, Stream};
+use crate::validate::positive;
 use crate::SimError;
 use geometry::Pose2;
 use robot::{counts_from_angle, step_exact_arc, DiffDrive, EncoderCounts, WheelSpeeds};
@@ -62,10 +63,9 @@ impl Default for RobotPhysicsParams {
 
 impl RobotPhysicsParams {
     pub fn validate(&self) -> Result<(), SimError> {
-        let pos = |field: &str, v: f64| crate::floor::positive(field, v);
-        pos("robot.physics.motor_time_constant_s", self.motor_time_constant_s)?;
-        pos("robot.physics.slip_correlation_s", self.slip_correlation_s)?;
-        pos("robot.physics.step_s", self.step_s)?;
+        positive("robot.physics.motor_time_constant_s", self.motor_time_constant_s)?;
+        positive("robot.physics.slip_correlation_s", self.slip_correlation_s)?;
+        positive("robot.physics.step_s", self.step_s)?;
         if self.step_s > 0.01 {
             return Err(SimError::invalid(
                 "robot.physics.step_s",

@@ -22,6 +22,7 @@ use crate::body::BodyParams;
 use crate::floor::{FloorParams, PatternKind};
 use crate::physics::RobotPhysicsParams;
 use crate::sensor::SensorParams;
+use crate::validate::{finite, non_negative, positive};
 use crate::walker::{CrwParams, VirtualWalkerParams, WalkerParams};
 use crate::SimError;
 use geometry::CameraModel;
@@ -238,8 +239,8 @@ impl Scenario {
 
     /// Checks every value; the error names the offending key.
     pub fn validate(&self) -> Result<(), SimError> {
-        crate::floor::positive("duration_s", self.duration_s)?;
-        crate::floor::positive("fps", self.fps)?;
+        positive("duration_s", self.duration_s)?;
+        positive("fps", self.fps)?;
         if self.fps > 1000.0 {
             return Err(SimError::invalid(
                 "fps",
@@ -270,22 +271,11 @@ impl Scenario {
         self.robot.mount.validate().map_err(robot_err("mount"))?;
         self.robot.limits.validate().map_err(robot_err("limits"))?;
         self.robot.physics.validate()?;
-        if !(self.robot.command_latency_s.is_finite() && self.robot.command_latency_s >= 0.0) {
-            return Err(SimError::invalid(
-                "robot.command_latency_s",
-                format!("{} must be zero or positive", self.robot.command_latency_s),
-            ));
-        }
-        for (field, v) in [
-            ("start.walker_x_m", self.start.walker_x_m),
-            ("start.walker_y_m", self.start.walker_y_m),
-            ("start.walker_heading_rad", self.start.walker_heading_rad),
-            ("start.robot_heading_rad", self.start.robot_heading_rad),
-        ] {
-            if !v.is_finite() {
-                return Err(SimError::invalid(field, format!("{v} is not finite")));
-            }
-        }
+        non_negative("robot.command_latency_s", self.robot.command_latency_s)?;
+        finite("start.walker_x_m", self.start.walker_x_m)?;
+        finite("start.walker_y_m", self.start.walker_y_m)?;
+        finite("start.walker_heading_rad", self.start.walker_heading_rad)?;
+        finite("start.robot_heading_rad", self.start.robot_heading_rad)?;
         Ok(())
     }
 

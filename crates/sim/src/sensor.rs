@@ -31,6 +31,7 @@ use serde::{Deserialize, Serialize};
 use crate::body::{PixelBox, WalkerBody};
 use crate::floor::TextureCache;
 use crate::rng::splitmix64;
+use crate::validate::{finite, non_negative};
 use crate::SimError;
 use geometry::{CameraModel, Pose2, Vec2};
 
@@ -68,19 +69,10 @@ impl Default for SensorParams {
 
 impl SensorParams {
     pub fn validate(&self, frame_interval_s: f64) -> Result<(), SimError> {
-        let nonneg = |field: &str, v: f64| {
-            if v.is_finite() && v >= 0.0 {
-                Ok(())
-            } else {
-                Err(SimError::invalid(field, format!("{v} must be zero or positive")))
-            }
-        };
-        nonneg("sensor.gain", self.gain)?;
-        nonneg("sensor.noise_sigma_level", self.noise_sigma_level)?;
-        nonneg("sensor.exposure_s", self.exposure_s)?;
-        if !self.offset_level.is_finite() {
-            return Err(SimError::invalid("sensor.offset_level", "must be finite"));
-        }
+        non_negative("sensor.gain", self.gain)?;
+        non_negative("sensor.noise_sigma_level", self.noise_sigma_level)?;
+        non_negative("sensor.exposure_s", self.exposure_s)?;
+        finite("sensor.offset_level", self.offset_level)?;
         if !(0.0..1.0).contains(&self.vignetting) {
             return Err(SimError::invalid(
                 "sensor.vignetting",

@@ -6,7 +6,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::noise::fbm;
-use super::{level, positive};
+use crate::validate::{finite, grey_level, non_negative, positive};
 use crate::SimError;
 use geometry::Vec2;
 
@@ -57,28 +57,17 @@ impl LcdParams {
     pub fn validate(&self) -> Result<(), SimError> {
         positive("floor.lcd.width_m", self.width_m)?;
         positive("floor.lcd.height_m", self.height_m)?;
-        if !(self.bezel_m.is_finite() && self.bezel_m >= 0.0) {
-            return Err(SimError::invalid(
-                "floor.lcd.bezel_m",
-                format!("{} must be zero or positive", self.bezel_m),
-            ));
-        }
+        non_negative("floor.lcd.bezel_m", self.bezel_m)?;
         if 2.0 * self.bezel_m >= self.width_m.min(self.height_m) {
             return Err(SimError::invalid(
                 "floor.lcd.bezel_m",
                 format!("a {} m bezel leaves no display area", self.bezel_m),
             ));
         }
-        for (field, v) in [
-            ("floor.lcd.centre_x_m", self.centre_x_m),
-            ("floor.lcd.centre_y_m", self.centre_y_m),
-            ("floor.lcd.angle_rad", self.angle_rad),
-        ] {
-            if !v.is_finite() {
-                return Err(SimError::invalid(field, format!("{v} is not finite")));
-            }
-        }
-        level("floor.lcd.brightness_level", self.brightness_level)
+        finite("floor.lcd.centre_x_m", self.centre_x_m)?;
+        finite("floor.lcd.centre_y_m", self.centre_y_m)?;
+        finite("floor.lcd.angle_rad", self.angle_rad)?;
+        grey_level("floor.lcd.brightness_level", self.brightness_level)
     }
 }
 

@@ -21,6 +21,7 @@ pub mod texture;
 use serde::{Deserialize, Serialize};
 
 use crate::rng::{stream_key, Stream};
+use crate::validate::{grey_level, non_negative, positive};
 use crate::SimError;
 pub use lcd::{LcdBackground, LcdParams, LcdScreen, ScreenRegion};
 pub use patterns::{Pattern, PatternKind};
@@ -74,36 +75,9 @@ impl FloorParams {
                 ),
             ));
         }
-        level("floor.mean_level", self.mean_level)?;
-        if !(self.contrast.is_finite() && self.contrast >= 0.0) {
-            return Err(SimError::invalid(
-                "floor.contrast",
-                format!("{} must be zero or positive", self.contrast),
-            ));
-        }
+        grey_level("floor.mean_level", self.mean_level)?;
+        non_negative("floor.contrast", self.contrast)?;
         self.lcd.validate()
-    }
-}
-
-pub(crate) fn positive(field: &str, value: f64) -> Result<(), SimError> {
-    if value.is_finite() && value > 0.0 {
-        Ok(())
-    } else {
-        Err(SimError::invalid(
-            field,
-            format!("{value} must be a positive, finite number"),
-        ))
-    }
-}
-
-pub(crate) fn level(field: &str, value: f64) -> Result<(), SimError> {
-    if (0.0..=255.0).contains(&value) {
-        Ok(())
-    } else {
-        Err(SimError::invalid(
-            field,
-            format!("{value} is not a grey level (0 to 255)"),
-        ))
     }
 }
 

@@ -34,9 +34,10 @@
 //! non-finite `speed_m_s`, `pause_mean_s`, `integration_step_s`; negative or
 //! non-finite `speed_cv`, `heading_diffusion_rad2_s`, `pause_rate_per_s`.
 
-use super::{is_later, require_non_negative, require_positive, WalkerModel, WalkerState};
+use super::{is_later, WalkerModel, WalkerState};
 use crate::error::SimError;
 use crate::rng::{stream_rng, Stream};
+use crate::validate::{non_negative, positive};
 use geometry::{wrap_angle, Pose2, Vec2};
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
@@ -79,12 +80,12 @@ impl Default for CrwParams {
 
 impl CrwParams {
     pub fn validate(&self) -> Result<(), SimError> {
-        require_positive("walker.speed_m_s", self.speed_m_s)?;
-        require_non_negative("walker.speed_cv", self.speed_cv)?;
-        require_non_negative("walker.heading_diffusion_rad2_s", self.heading_diffusion_rad2_s)?;
-        require_non_negative("walker.pause_rate_per_s", self.pause_rate_per_s)?;
-        require_positive("walker.pause_mean_s", self.pause_mean_s)?;
-        require_positive("walker.integration_step_s", self.integration_step_s)
+        positive("walker.speed_m_s", self.speed_m_s)?;
+        non_negative("walker.speed_cv", self.speed_cv)?;
+        non_negative("walker.heading_diffusion_rad2_s", self.heading_diffusion_rad2_s)?;
+        non_negative("walker.pause_rate_per_s", self.pause_rate_per_s)?;
+        positive("walker.pause_mean_s", self.pause_mean_s)?;
+        positive("walker.integration_step_s", self.integration_step_s)
     }
 }
 

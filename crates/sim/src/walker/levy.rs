@@ -23,9 +23,10 @@
 //! Units: metres, seconds, radians. Failure cases: `mu` outside `(1, 3]` or
 //! not finite; non-positive or non-finite `speed_m_s`, `min_flight_s`.
 
-use super::{is_later, require_positive, WalkerModel, WalkerState};
+use super::{is_later, WalkerModel, WalkerState};
 use crate::error::SimError;
 use crate::rng::{stream_rng, Stream};
+use crate::validate::positive;
 use geometry::{wrap_angle, Pose2, Vec2};
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
@@ -57,14 +58,14 @@ impl Default for LevyParams {
 
 impl LevyParams {
     pub fn validate(&self) -> Result<(), SimError> {
-        require_positive("walker.speed_m_s", self.speed_m_s)?;
+        positive("walker.speed_m_s", self.speed_m_s)?;
         if !(self.mu > 1.0 && self.mu <= 3.0) {
             return Err(SimError::invalid(
                 "walker.mu",
                 format!("must lie in (1, 3], got {}", self.mu),
             ));
         }
-        require_positive("walker.min_flight_s", self.min_flight_s)
+        positive("walker.min_flight_s", self.min_flight_s)
     }
 }
 

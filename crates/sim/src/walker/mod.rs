@@ -32,6 +32,7 @@ pub use replay::{load_track, ReplayParams, ReplayWalker, Track};
 pub use virtual_walker::{VirtualWalker, VirtualWalkerParams};
 
 use crate::error::SimError;
+use crate::validate::finite_pose;
 use geometry::{Pose2, Vec2};
 
 /// Where the walker is and which way it faces.
@@ -88,49 +89,13 @@ impl WalkerParams {
     /// Fails on invalid parameters, on a virtual walker whose start lies
     /// outside its screen, and on an unreadable or malformed replay file.
     pub fn build(&self, seed: u64, start: Pose2) -> Result<Box<dyn WalkerModel>, SimError> {
-        require_finite_pose("start.walker_x_m", start)?;
+        finite_pose("start.walker_x_m", start)?;
         Ok(match self {
             WalkerParams::Virtual(p) => Box::new(VirtualWalker::new(p, seed, start)?),
             WalkerParams::Crw(p) => Box::new(CrwWalker::new(p, seed, start)?),
             WalkerParams::Levy(p) => Box::new(LevyWalker::new(p, seed, start)?),
             WalkerParams::Replay(p) => Box::new(ReplayWalker::new(p, start)?),
         })
-    }
-}
-
-/// `value` must be finite and strictly positive.
-pub(crate) fn require_positive(field: &str, value: f64) -> Result<(), SimError> {
-    if value.is_finite() && value > 0.0 {
-        Ok(())
-    } else {
-        Err(SimError::invalid(
-            field,
-            format!("must be a positive finite number, got {value}"),
-        ))
-    }
-}
-
-/// `value` must be finite and not negative.
-pub(crate) fn require_non_negative(field: &str, value: f64) -> Result<(), SimError> {
-    if value.is_finite() && value >= 0.0 {
-        Ok(())
-    } else {
-        Err(SimError::invalid(
-            field,
-            format!("must be a finite number >= 0, got {value}"),
-        ))
-    }
-}
-
-/// Every component of `pose` must be finite.
-pub(crate) fn require_finite_pose(field: &str, pose: Pose2) -> Result<(), SimError> {
-    if pose.is_finite() {
-        Ok(())
-    } else {
-        Err(SimError::invalid(
-            field,
-            format!("must be finite, got ({}, {}, {})", pose.x, pose.y, pose.theta),
-        ))
     }
 }
 

@@ -55,8 +55,9 @@
 //! Bad parameters are [`SimError::InvalidParameter`] (`walker.time_scale`,
 //! ...).
 
-use super::{is_later, require_positive, WalkerModel, WalkerState};
+use super::{is_later, WalkerModel, WalkerState};
 use crate::error::SimError;
+use crate::validate::positive;
 use geometry::{wrap_angle, Pose2, Vec2};
 use std::path::{Path, PathBuf};
 
@@ -108,13 +109,13 @@ impl ReplayParams {
             ));
         }
         self.validate_motion()?;
-        require_positive("walker.pixels_per_m", self.pixels_per_m)
+        positive("walker.pixels_per_m", self.pixels_per_m)
     }
 
     fn validate_motion(&self) -> Result<(), SimError> {
-        require_positive("walker.time_scale", self.time_scale)?;
-        require_positive("walker.heading_lookahead_m", self.heading_lookahead_m)?;
-        require_positive("walker.pause_min_s", self.pause_min_s)?;
+        positive("walker.time_scale", self.time_scale)?;
+        positive("walker.heading_lookahead_m", self.heading_lookahead_m)?;
+        positive("walker.pause_min_s", self.pause_min_s)?;
         match self.rotation_rad {
             Some(r) if !r.is_finite() => Err(SimError::invalid(
                 "walker.rotation_rad",
@@ -703,7 +704,7 @@ impl ReplayWalker {
     /// Replays `track` (`params.path` and `params.pixels_per_m` are unused).
     pub fn from_track(track: &Track, params: &ReplayParams, start: Pose2) -> Result<Self, SimError> {
         params.validate_motion()?;
-        super::require_finite_pose("start.walker_x_m", start)?;
+        crate::validate::finite_pose("start.walker_x_m", start)?;
         let (moving, headings) = motion(
             &track.times_s,
             &track.points,

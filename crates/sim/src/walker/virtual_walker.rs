@@ -28,9 +28,10 @@
 //! side (the walker could never move), and a start position outside the
 //! bounds (`walker.start`).
 
-use super::{is_later, require_non_negative, require_positive, WalkerModel, WalkerState};
+use super::{is_later, WalkerModel, WalkerState};
 use crate::error::SimError;
 use crate::rng::{stream_rng, Stream};
+use crate::validate::{non_negative, positive};
 use geometry::{wrap_angle, Pose2, Vec2};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
@@ -77,9 +78,9 @@ impl Default for VirtualWalkerParams {
 
 impl VirtualWalkerParams {
     pub fn validate(&self) -> Result<(), SimError> {
-        require_positive("walker.step_m", self.step_m)?;
-        require_positive("walker.step_interval_s", self.step_interval_s)?;
-        require_non_negative("walker.turn_sigma_rad", self.turn_sigma_rad)?;
+        positive("walker.step_m", self.step_m)?;
+        positive("walker.step_interval_s", self.step_interval_s)?;
+        non_negative("walker.turn_sigma_rad", self.turn_sigma_rad)?;
         for (field, corner) in [
             ("walker.bounds_min", self.bounds_min),
             ("walker.bounds_max", self.bounds_max),

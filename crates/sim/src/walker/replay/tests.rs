@@ -36,22 +36,11 @@ fn jitter(i: u64) -> f64 {
     (splitmix64(i) >> 11) as f64 / (1u64 << 52) as f64 - 1.0
 }
 
-/// Test data from the project's shared folder.
+/// Real data shipped with the project (`data/`, see its README).
 fn data_file(name: &str) -> PathBuf {
-    let manifest = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let mut candidates: Vec<PathBuf> = std::env::var_os("WALKERTRACK_DATA_DIR")
-        .map(|d| PathBuf::from(d).join(name))
-        .into_iter()
-        .collect();
-    candidates.push(manifest.join("../../shared/data").join(name));
-    candidates.push(manifest.join("../../../shared/data").join(name));
-    candidates
-        .iter()
-        .find(|p| p.is_file())
-        .cloned()
-        .unwrap_or_else(|| {
-            panic!("{name} not found at {candidates:?}; set WALKERTRACK_DATA_DIR to shared/data")
-        })
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../data")
+        .join(name)
 }
 
 fn path_length_m(points: &[Vec2]) -> f64 {
