@@ -200,3 +200,46 @@ fn unknown_scenario_and_scenarios_listing() {
     let o = walkertrack(&["scenarios", "--show", "lcd"]);
     assert!(String::from_utf8_lossy(&o.stdout).contains("[floor.lcd]"));
 }
+
+#[test]
+fn the_walker_in_truth_csv_is_where_the_png_shows_it() {
+    let dir = scratch("drawn");
+    let o = walkertrack(&[
+        "sim-frames",
+        "--scenario",
+        "homogeneous",
+        "--frames",
+        "40",
+        "--out",
+        dir.to_str().unwrap(),
+        "--overwrite",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let truth = std::fs::read_to_string(dir.join("truth.csv")).unwrap();
+    for (k, line) in truth.lines().skip(1).enumerate().step_by(13) {
+        let row: Vec<f64> = line.split(',').map(|f| f.parse().unwrap()).collect();
+        let (u, v) = (row[11], row[12]);
+        let decoder = png::Decoder::new(std::io::BufReader::new(
+            std::fs::File::open(dir.join(format!("frame_{k:06}.png"))).unwrap(),
+        ));
+        let mut reader = decoder.read_info().unwrap();
+        let mut pixels = vec![0; reader.output_buffer_size().unwrap()];
+        reader.next_frame(&mut pixels).unwrap();
+        let (mut su, mut sv, mut sw) = (0.0, 0.0, 0.0);
+        for y in (v as usize - 14)..(v as usize + 15) {
+            for x in (u as usize - 14)..(u as usize + 15) {
+                let darkness = 110.0 - f64::from(pixels[y * 512 + x]);
+                if darkness > 0.0 {
+                    su += x as f64 * darkness;
+                    sv += y as f64 * darkness;
+                    sw += darkness;
+                }
+            }
+        }
+        let (cu, cv) = (su / sw, sv / sw);
+        assert!(
+            (cu - u).hypot(cv - v) < 0.5,
+            "frame {k}: drawn at ({cu:.2}, {cv:.2}), truth ({u}, {v})"
+        );
+    }
+}
