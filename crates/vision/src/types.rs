@@ -1,0 +1,111 @@
+//! The shared vocabulary of the detectors: an image view, a region of
+//! interest, a detection, and the `Detector` trait.
+
+use geometry::Vec2;
+
+/// A borrowed 8-bit grey image, row-major, `width * height` pixels.
+#[derive(Debug, Clone, Copy)]
+pub struct GrayView<'a> {
+    pub width: u32,
+    pub height: u32,
+    pub pixels: &'a [u8],
+}
+
+impl<'a> GrayView<'a> {
+    /// `None` if `pixels` does not hold exactly `width * height` bytes.
+    pub fn new(width: u32, height: u32, pixels: &'a [u8]) -> Option<Self> {
+        (pixels.len() == width as usize * height as usize).then_some(Self { width, height, pixels })
+    }
+
+    /// The pixel at `(u, v)`; the caller keeps `u < width`, `v < height`.
+    #[inline]
+    pub fn at(&self, u: u32, v: u32) -> u8 {
+        self.pixels[v as usize * self.width as usize + u as usize]
+    }
+
+    /// The whole image as a region of interest.
+    pub fn full_roi(&self) -> Roi {
+        Roi { u0: 0, v0: 0, u1: self.width, v1: self.height }
+    }
+}
+
+/// A rectangle of pixels, `u0 <= u < u1`, `v0 <= v < v1`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Roi {
+    pub u0: u32,
+    pub v0: u32,
+    pub u1: u32,
+    pub v1: u32,
+}
+
+impl Roi {
+    /// The square of side `2 * half_px + 1` around `centre`, clipped to a
+    /// `width x height` image; `None` if nothing of it is inside.
+    pub fn around(centre: Vec2, half_px: f64, width: u32, height: u32) -> Option<Roi> {
+        if !(centre.is_finite() && half_px.is_finite() && half_px >= 0.0) {
+            return None;
+        }
+        let u0 = (centre.x - half_px).round().max(0.0);
+        let v0 = (centre.y - half_px).round().max(0.0);
+        let u1 = (centre.x + half_px).round().min(f64::from(width) - 1.0) + 1.0;
+        let v1 = (centre.y + half_px).round().min(f64::from(height) - 1.0) + 1.0;
+        (u0 < u1 && v0 < v1).then(|| Roi { u0: u0 as u32, v0: v0 as u32, u1: u1 as u32, v1: v1 as u32 })
+    }
+
+    pub fn width(&self) -> u32 {
+        self.u1 - self.u0
+    }
+
+    pub fn height(&self) -> u32 {
+        self.v1 - self.v0
+    }
+
+    pub fn area(&self) -> u32 {
+        self.width() * self.height()
+    }
+
+    pub fn contains(&self, p: Vec2) -> bool {
+        p.x >= f64::from(self.u0) - 0.5
+            && p.y >= f64::from(self.v0) - 0.5
+            && p.x < f64::from(self.u1) - 0.5
+            && p.y < f64::from(self.v1) - 0.5
+    }
+}
+
+/// The walker as a detector saw it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Detection {
+    /// Sub-pixel centre, pixels.
+    pub position_px: Vec2,
+    /// Area of the blob, pixels.
+    pub area_px: f64,
+    /// Length of the blob's major axis (4 sqrt of the largest second moment), pixels.
+    pub length_px: f64,
+    /// Orientation of the major axis, radians in image axes (u right, v down), modulo pi.
+    pub orientation_rad: f64,
+    /// 0 (doubtful) to 1 (certain): how clearly the blob stands out and how
+    /// well its size matches what was expected.
+    pub confidence: f64,
+}
+
+/// Finds the walker inside a region of interest.
+///
+/// Implementations keep their working buffers between calls and allocate
+/// nothing per frame once warmed up. `expected` is the prediction of where
+/// the walker is (the detector prefers the candidate nearest to it) and
+/// `expected_area_px` its expected size, both optional hints.
+pub trait Detector {
+    fn detect(
+        &mut self,
+        frame: &GrayView<'_>,
+        roi: &Roi,
+        expected: Option<Vec2>,
+        expected_area_px: Option<f64>,
+    ) -> Option<Detection>;
+
+    /// Forgets any state built from earlier frames (background, previous frame).
+    fn reset(&mut self) {}
+
+    /// The detector's name, for logs.
+    fn name(&self) -> &'static str;
+}
