@@ -16,7 +16,7 @@ use crate::walker::WalkerParams;
 use crate::SimError;
 
 /// Applies the overrides in `text` to `base`, then validates the result.
-pub(crate) fn apply(base: Scenario, text: &str, path: &Path) -> Result<Scenario, SimError> {
+pub(crate) fn apply(base: Scenario, text: &str, path: &Path, foreign: &[&str]) -> Result<Scenario, SimError> {
     let error = |line: usize, field: &str, message: String| SimError::Scenario {
         path: path.to_path_buf(),
         line,
@@ -27,7 +27,9 @@ pub(crate) fn apply(base: Scenario, text: &str, path: &Path) -> Result<Scenario,
         let line = e.span().map_or(1, |s| line_of(text, s.start));
         error(line, "syntax", e.message().trim().to_string())
     })?;
-    let user: Table = toml::from_str(text).map_err(|e| error(1, "syntax", e.message().trim().to_string()))?;
+    let mut user: Table =
+        toml::from_str(text).map_err(|e| error(1, "syntax", e.message().trim().to_string()))?;
+    user.retain(|key, _| !foreign.iter().any(|f| *f == key));
     let spans = spans.get_ref();
     let line_for = |field: &str| key_line(spans, text, field);
 
@@ -163,7 +165,7 @@ mod tests {
     use std::path::PathBuf;
 
     fn load(text: &str) -> Result<Scenario, SimError> {
-        apply(Scenario::atta(), text, &PathBuf::from("my.toml"))
+        apply(Scenario::atta(), text, &PathBuf::from("my.toml"), &["tracker"])
     }
 
     fn scenario_error(text: &str) -> (usize, String, String) {
@@ -208,6 +210,12 @@ mod tests {
         assert!(message.contains("expected float"), "{message}");
         let (line, _, _) = scenario_error("fps = 30\nduration_s = = 3\n");
         assert_eq!(line, 2);
+    }
+
+    #[test]
+    fn foreign_tables_are_left_alone() {
+        let s = load("duration_s = 5\n[tracker]\nanything = 1\n").unwrap();
+        assert_eq!(s.duration_s, 5.0);
     }
 
     #[test]

@@ -23,7 +23,7 @@ use crate::floor::{FloorParams, PatternKind};
 use crate::physics::RobotPhysicsParams;
 use crate::sensor::SensorParams;
 use crate::validate::{finite, non_negative, positive};
-use crate::walker::{CrwParams, VirtualWalkerParams, WalkerParams};
+use crate::walker::{CrwParams, ReplayParams, ReplayWalker, VirtualWalkerParams, WalkerParams};
 use crate::SimError;
 use geometry::CameraModel;
 use robot::{CameraMount, DiffDrive, WheelLimits};
@@ -141,6 +141,25 @@ impl Scenario {
                 known: PRESETS.join(", "),
             }),
         }
+    }
+
+    /// A preset, or `replay:FILE`: the ant scenario with its walker replaced
+    /// by the trajectory in FILE (CSV `t,x,y` or yupi JSON), for as long as
+    /// the trajectory lasts.
+    pub fn named(name: &str) -> Result<Self, SimError> {
+        let Some(file) = name.strip_prefix("replay:") else {
+            return Self::preset(name);
+        };
+        let replay = ReplayParams {
+            path: file.into(),
+            ..ReplayParams::default()
+        };
+        let mut scenario = Self::atta();
+        let start = geometry::Pose2::new(scenario.start.walker_x_m, scenario.start.walker_y_m, 0.0);
+        scenario.duration_s = ReplayWalker::new(&replay, start)?.duration_s();
+        scenario.name = format!("replay:{file}");
+        scenario.walker = WalkerParams::Replay(replay);
+        Ok(scenario)
     }
 
     fn base(name: &str, duration_s: f64, walker: WalkerParams) -> Self {
@@ -284,14 +303,16 @@ impl Scenario {
         toml::to_string_pretty(self).unwrap_or_else(|e| format!("# cannot serialise scenario: {e}\n"))
     }
 
-    /// `preset` with the overrides of the TOML file at `path`, validated. A
+    /// `base` with the overrides of the TOML file at `path`, validated. A
     /// relative replay path is taken from the scenario file's folder.
-    pub fn load_overrides(preset: &str, path: &Path) -> Result<Self, SimError> {
+    /// Top-level tables named in `foreign` belong to other parts of the
+    /// program (the tracker's `[tracker]`) and are left to them.
+    pub fn load_overrides(base: Self, path: &Path, foreign: &[&str]) -> Result<Self, SimError> {
         let text = std::fs::read_to_string(path).map_err(|source| SimError::Io {
             path: path.to_path_buf(),
             source,
         })?;
-        let mut scenario = Self::from_overrides(Self::preset(preset)?, &text, path)?;
+        let mut scenario = Self::from_overrides(base, &text, path, foreign)?;
         if let WalkerParams::Replay(replay) = &mut scenario.walker {
             if replay.path.is_relative() {
                 if let Some(folder) = path.parent() {
@@ -302,9 +323,10 @@ impl Scenario {
         Ok(scenario)
     }
 
-    /// `base` with the overrides in `text` (read from `path`, named in errors), validated.
-    pub fn from_overrides(base: Self, text: &str, path: &Path) -> Result<Self, SimError> {
-        crate::overrides::apply(base, text, path)
+    /// `base` with the overrides in `text` (read from `path`, named in
+    /// errors), validated; top-level tables named in `foreign` are skipped.
+    pub fn from_overrides(base: Self, text: &str, path: &Path, foreign: &[&str]) -> Result<Self, SimError> {
+        crate::overrides::apply(base, text, path, foreign)
     }
 }
 
