@@ -3,6 +3,7 @@
 
 mod output;
 mod sim_frames;
+mod simulate;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -22,6 +23,8 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// Run the closed loop in the simulator: track the walker, keep it in view.
+    Simulate(simulate::Args),
     /// Render frames of a simulated scenario, the robot driven open loop, with ground truth.
     SimFrames(sim_frames::Args),
     /// List the scenario presets, or print one as TOML (a template for --config files).
@@ -43,9 +46,10 @@ pub struct ScenarioChoice {
 impl ScenarioChoice {
     /// The preset with the file's overrides and the seed, validated.
     pub fn load(&self) -> anyhow::Result<sim::Scenario> {
+        let base = sim::Scenario::named(&self.name)?;
         let mut scenario = match &self.config {
-            Some(path) => sim::Scenario::load_overrides(&self.name, path)?,
-            None => sim::Scenario::preset(&self.name)?,
+            Some(path) => sim::Scenario::load_overrides(base, path, &["tracker"])?,
+            None => base,
         };
         if let Some(seed) = self.seed {
             scenario.seed = seed;
@@ -59,6 +63,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::SimFrames(args) => sim_frames::run(&args),
+        Command::Simulate(args) => simulate::run(&args),
         Command::Scenarios { show } => scenarios(show.as_deref()),
     };
     match result {

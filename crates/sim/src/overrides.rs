@@ -29,7 +29,7 @@ pub(crate) fn apply(base: Scenario, text: &str, path: &Path, foreign: &[&str]) -
     })?;
     let mut user: Table =
         toml::from_str(text).map_err(|e| error(1, "syntax", e.message().trim().to_string()))?;
-    user.retain(|key, _| !foreign.iter().any(|f| *f == key));
+    user.retain(|key, _| !foreign.contains(&key));
     let spans = spans.get_ref();
     let line_for = |field: &str| key_line(spans, text, field);
 

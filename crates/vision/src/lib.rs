@@ -1,11 +1,57 @@
 //! Finding the walker in camera frames: detectors that work inside a region
 //! of interest (ROI) and return a sub-pixel position, a size and a
-//! confidence, or nothing; and acquisition, which finds a walker that starts
-//! to move in front of a standing camera.
+//! confidence, or nothing ([`Detector`]); and acquisition, which finds a
+//! walker that starts to move in front of a standing camera
+//! ([`Acquisition`]).
+//!
+//! | detector | finds | needs | failure cases |
+//! |---|---|---|---|
+//! | [`ThresholdDetector`] (**default**) | the dark blob: fixed or Otsu threshold, components, darkness-weighted centroid including the faint legs | this frame only | a floor feature half as dark as the walker touching it pulls the centroid (stones: a few frames in a hundred over 0.5 px; wood seams: up to a few px); features of the walker's size and darkness chosen when `expected` is off |
+//! | [`FrameDifferencing`] | what changed since the previous frame | the previous frame (kept) | a moving camera changes the whole floor; a still walker vanishes; a slow one shows only its outline (median error 2 px) |
+//! | [`BackgroundSubtraction`] | what is darker than a running average of the floor | ~`1 / alpha` earlier frames | a moving camera smears the background; a walker present at the start is invisible until it moves; a still walker fades |
+//! | [`TemplateMatcher`] | the best normalised cross-correlation with a picture of the walker | a template (cut from the first good threshold detection, or given) | the floor in the template pulls the match (median 0.8 px on concrete); the walker turning |
+//!
+//! The threshold detector is the default because it needs no earlier frame:
+//! it keeps working while the camera moves (motion blur only widens the
+//! walker's edges, symmetrically), which is exactly when tracking matters,
+//! since the robot moves to follow the walker. It is also the most accurate
+//! here: on simulated frames with the camera driving at 5 cm/s, 99.3 % of
+//! frames within 0.5 px on concrete and 100 % on a homogeneous floor
+//! (`tests/sim_frames.rs`), against medians of 0.7 to 2 px for the others.
+//! The change-based detectors suit a standing camera; the template matcher
+//! suits a walker that keeps its orientation on a plain floor.
+//!
+//! [`Acquisition`] starts tracking: with the robot standing, it differences
+//! each frame against the first over the whole (binned) frame, finds where
+//! something walker-sized got darker and pins the walker there with the
+//! threshold detector; [`Acquisition::from_user_pixel`] checks a start
+//! position given by a person instead.
+//!
+//! Every detector keeps its buffers between calls and allocates nothing
+//! per frame once warmed up; a ROI partly outside the image is clipped, one
+//! wholly outside (or a malformed image) gives `None`. Parameters are plain
+//! structs with `Default`, read from configuration files with serde
+//! (unknown keys refused) and checked by `validate()`, whose
+//! [`VisionError`] names the parameter.
 //!
 //! Image conventions: 8-bit grey, row-major, column `u` right, row `v` down,
 //! pixel centres at integers.
 
+mod acquisition;
+mod background;
+mod blob;
+mod differencing;
+mod error;
+mod template;
+#[cfg(test)]
+mod testing;
+mod threshold;
 mod types;
 
+pub use acquisition::{Acquisition, AcquisitionParams, AcquisitionResult};
+pub use background::{BackgroundParams, BackgroundSubtraction};
+pub use differencing::{DifferencingParams, FrameDifferencing};
+pub use error::VisionError;
+pub use template::{TemplateMatcher, TemplateParams};
+pub use threshold::{ThresholdDetector, ThresholdMode, ThresholdParams};
 pub use types::{Detection, Detector, GrayView, Roi};

@@ -14,7 +14,11 @@ pub struct GrayView<'a> {
 impl<'a> GrayView<'a> {
     /// `None` if `pixels` does not hold exactly `width * height` bytes.
     pub fn new(width: u32, height: u32, pixels: &'a [u8]) -> Option<Self> {
-        (pixels.len() == width as usize * height as usize).then_some(Self { width, height, pixels })
+        (pixels.len() == width as usize * height as usize).then_some(Self {
+            width,
+            height,
+            pixels,
+        })
     }
 
     /// The pixel at `(u, v)`; the caller keeps `u < width`, `v < height`.
@@ -25,7 +29,37 @@ impl<'a> GrayView<'a> {
 
     /// The whole image as a region of interest.
     pub fn full_roi(&self) -> Roi {
-        Roi { u0: 0, v0: 0, u1: self.width, v1: self.height }
+        Roi {
+            u0: 0,
+            v0: 0,
+            u1: self.width,
+            v1: self.height,
+        }
+    }
+
+    /// The part of `roi` inside this image; `None` if nothing of it is, or
+    /// if the view is malformed (its fields are public, so `pixels` may not
+    /// hold `width * height` bytes). Detectors call this first, so every
+    /// pixel they then read exists.
+    pub fn clip(&self, roi: &Roi) -> Option<Roi> {
+        if self.pixels.len() != self.width as usize * self.height as usize {
+            return None;
+        }
+        let clipped = Roi {
+            u0: roi.u0,
+            v0: roi.v0,
+            u1: roi.u1.min(self.width),
+            v1: roi.v1.min(self.height),
+        };
+        (clipped.u0 < clipped.u1 && clipped.v0 < clipped.v1).then_some(clipped)
+    }
+
+    /// Row `v` of the image from column `u0` to `u1` (exclusive); the
+    /// caller keeps `u0 <= u1 <= width`, `v < height`.
+    #[inline]
+    pub fn row(&self, v: u32, u0: u32, u1: u32) -> &'a [u8] {
+        let start = v as usize * self.width as usize;
+        &self.pixels[start + u0 as usize..start + u1 as usize]
     }
 }
 
@@ -49,7 +83,12 @@ impl Roi {
         let v0 = (centre.y - half_px).round().max(0.0);
         let u1 = (centre.x + half_px).round().min(f64::from(width) - 1.0) + 1.0;
         let v1 = (centre.y + half_px).round().min(f64::from(height) - 1.0) + 1.0;
-        (u0 < u1 && v0 < v1).then(|| Roi { u0: u0 as u32, v0: v0 as u32, u1: u1 as u32, v1: v1 as u32 })
+        (u0 < u1 && v0 < v1).then_some(Roi {
+            u0: u0 as u32,
+            v0: v0 as u32,
+            u1: u1 as u32,
+            v1: v1 as u32,
+        })
     }
 
     pub fn width(&self) -> u32 {

@@ -1,0 +1,316 @@
+//! `walkertrack simulate`: the closed loop in the simulator. Writes
+//! `summary.json` (how well the walker was kept in view) and `log.csv` (one
+//! row per frame: what the tracker saw and did, and the truth).
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use anyhow::Context;
+use geometry::Vec2;
+use serde::Serialize;
+use tracker::{RobotSetup, StepRecord, Tracker, TrackerParams};
+
+use crate::output::prepare_dir;
+use crate::ScenarioChoice;
+
+#[derive(clap::Args)]
+pub struct Args {
+    /// Scenario: lcd, atta, isopod, homogeneous, or replay:FILE.
+    #[arg(long)]
+    scenario: String,
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Simulated seconds (default: the scenario's).
+    #[arg(long)]
+    duration: Option<f64>,
+    /// TOML file overriding the scenario's keys, and the tracker's under [tracker].
+    #[arg(long, value_name = "FILE")]
+    config: Option<PathBuf>,
+    /// Find the walker by frame differencing when it first moves, instead of
+    /// starting from the centre of the first frame (where it was put down).
+    #[arg(long)]
+    acquire: bool,
+    #[arg(long, value_name = "DIR")]
+    out: PathBuf,
+    /// Replace the files of an existing, non-empty --out folder.
+    #[arg(long)]
+    overwrite: bool,
+    /// No progress bar.
+    #[arg(long)]
+    quiet: bool,
+}
+
+/// What `summary.json` holds.
+#[derive(Debug, Serialize)]
+pub struct Summary {
+    pub scenario: String,
+    pub seed: u64,
+    pub duration_s: f64,
+    pub frames: u64,
+    /// Frames where the true walker is outside the view or the tracker has no detection.
+    pub lost_frames: u64,
+    /// Frames before the walker was first acquired (only with --acquire; not counted as lost).
+    pub acquisition_frames: u64,
+    pub walker_path_m: f64,
+    pub robot_path_m: f64,
+    /// Largest distance of the true walker from the frame's centre, pixels.
+    pub max_offcentre_px: f64,
+    pub mean_step_us: f64,
+    pub max_step_us: f64,
+    /// Whether the robot's centre ever left the arena.
+    pub left_arena: bool,
+    pub frames_dropped: u64,
+}
+
+/// The tracker's parameters: defaults matched to the scenario's robot, then
+/// the config file's `[tracker]` table.
+pub fn tracker_params(scenario: &sim::Scenario, config: Option<&Path>) -> anyhow::Result<TrackerParams> {
+    let mut params = TrackerParams {
+        limits: scenario.robot.limits,
+        latency_s: scenario.sensor.delay_s - 0.5 * scenario.sensor.exposure_s
+            + scenario.robot.command_latency_s,
+        ..TrackerParams::default()
+    };
+    if let Some(path) = config {
+        #[derive(serde::Deserialize)]
+        struct File {
+            tracker: Option<toml::Table>,
+        }
+        let text =
+            std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+        let file: File = toml::from_str(&text).with_context(|| format!("{}", path.display()))?;
+        if let Some(table) = file.tracker {
+            let mut merged = toml::Table::try_from(&params)?;
+            deep_merge(&mut merged, table);
+            params = toml::Value::Table(merged)
+                .try_into()
+                .map_err(|e: toml::de::Error| {
+                    anyhow::anyhow!("{}: [tracker]: {}", path.display(), e.message().trim())
+                })?;
+        }
+    }
+    params.validate()?;
+    Ok(params)
+}
+
+/// Overwrites `into`'s values with `over`'s, descending into tables whose
+/// keys all exist already (a table with a new key, such as `{ px = 40 }`
+/// over `{ fraction = 0.25 }`, replaces the old one: it is another variant).
+fn deep_merge(into: &mut toml::Table, over: toml::Table) {
+    for (key, value) in over {
+        match (into.get_mut(&key), value) {
+            (Some(toml::Value::Table(base)), toml::Value::Table(table))
+                if table.keys().all(|k| base.contains_key(k)) =>
+            {
+                deep_merge(base, table)
+            }
+            (_, value) => {
+                into.insert(key, value);
+            }
+        }
+    }
+}
+
+pub fn run(args: &Args) -> anyhow::Result<()> {
+    let choice = ScenarioChoice {
+        name: args.scenario.clone(),
+        config: args.config.clone(),
+        seed: args.seed,
+    };
+    let mut scenario = choice.load()?;
+    if let Some(duration) = args.duration {
+        scenario.duration_s = duration;
+        scenario.validate()?;
+    }
+    let params = tracker_params(&scenario, args.config.as_deref())?;
+    let outcome = simulate(
+        &scenario,
+        &params,
+        !args.acquire,
+        Some(&args.out),
+        args.overwrite,
+        !args.quiet,
+    )?;
+    let summary = serde_json::to_string_pretty(&outcome)?;
+    std::fs::write(args.out.join("summary.json"), format!("{summary}\n"))
+        .with_context(|| format!("cannot write {}", args.out.join("summary.json").display()))?;
+    eprintln!(
+        "walkertrack: {} frames, {} lost, walker {:.2} m, robot {:.2} m, max off-centre {:.0} px, {:.1} us per step",
+        outcome.frames,
+        outcome.lost_frames,
+        outcome.walker_path_m,
+        outcome.robot_path_m,
+        outcome.max_offcentre_px,
+        outcome.mean_step_us
+    );
+    Ok(())
+}
+
+pub const LOG_HEADER: &str =
+    "frame,t,mode,detection_u,detection_v,zone,odometry_x,odometry_y,odometry_theta,command_right,command_left,true_u,true_v,detection_area_px,confidence";
+
+/// Runs one closed-loop simulation; with `out`, writes `log.csv` there.
+pub fn simulate(
+    scenario: &sim::Scenario,
+    params: &TrackerParams,
+    start_at_centre: bool,
+    out: Option<&Path>,
+    overwrite: bool,
+    progress: bool,
+) -> anyhow::Result<Summary> {
+    let mut world = sim::Simulator::new(scenario).context("cannot build the simulated world")?;
+    let camera = *world.camera_model();
+    let setup = RobotSetup {
+        camera,
+        drive: scenario.robot.drive,
+        mount: scenario.robot.mount,
+        counter_bits: scenario.robot.physics.counter_bits,
+        start_pose: world.robot_pose(),
+    };
+    let mut tracker = Tracker::new(params, setup)?;
+    if start_at_centre {
+        tracker.set_start_pixel(tracker.zones().centre());
+    }
+    let mut log = match out {
+        Some(dir) => {
+            prepare_dir(dir, overwrite)?;
+            let path = dir.join("log.csv");
+            let mut file = std::io::BufWriter::new(
+                std::fs::File::create(&path).with_context(|| format!("cannot create {}", path.display()))?,
+            );
+            writeln!(file, "{LOG_HEADER}")?;
+            Some(file)
+        }
+        None => None,
+    };
+    let total_frames = (scenario.duration_s * scenario.fps).ceil() as u64;
+    let bar = progress.then(|| {
+        let bar = indicatif::ProgressBar::new(total_frames);
+        bar.set_style(
+            indicatif::ProgressStyle::with_template(
+                "{elapsed_precise} [{bar:40}] {pos}/{len} frames ({per_sec}, {eta})",
+            )
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        );
+        bar
+    });
+    let mut stats = Stats::default();
+    let mut log_error = None;
+    tracker::run(&mut world, &mut tracker, |record, world, step_us| {
+        let Some(truth) = world.last_truth().copied() else {
+            return true;
+        };
+        stats.add(record, &truth, &camera, &params.arena, step_us);
+        if let Some(file) = &mut log {
+            if let Err(e) = write_row(file, record, &truth.walker_px) {
+                log_error = Some(e);
+                return false;
+            }
+        }
+        if let Some(bar) = &bar {
+            bar.inc(1);
+        }
+        true
+    })?;
+    if let Some(bar) = bar {
+        bar.finish_and_clear();
+    }
+    if let Some(e) = log_error {
+        return Err(e).context("cannot write log.csv");
+    }
+    if let Some(mut file) = log {
+        file.flush().context("cannot write log.csv")?;
+    }
+    Ok(Summary {
+        scenario: scenario.name.clone(),
+        seed: scenario.seed,
+        duration_s: scenario.duration_s,
+        frames: stats.frames,
+        lost_frames: stats.lost_frames,
+        acquisition_frames: stats.acquisition_frames,
+        walker_path_m: stats.walker_path_m,
+        robot_path_m: stats.robot_path_m,
+        max_offcentre_px: stats.max_offcentre_px,
+        mean_step_us: stats.step_us_sum / stats.frames.max(1) as f64,
+        max_step_us: stats.max_step_us,
+        left_arena: stats.left_arena,
+        frames_dropped: world.frames_dropped(),
+    })
+}
+
+#[derive(Default)]
+struct Stats {
+    frames: u64,
+    lost_frames: u64,
+    acquisition_frames: u64,
+    acquired: bool,
+    walker_path_m: f64,
+    robot_path_m: f64,
+    last: Option<(Vec2, Vec2)>,
+    max_offcentre_px: f64,
+    step_us_sum: f64,
+    max_step_us: f64,
+    left_arena: bool,
+}
+
+impl Stats {
+    fn add(
+        &mut self,
+        record: &StepRecord,
+        truth: &sim::FrameTruth,
+        camera: &geometry::CameraModel,
+        arena: &tracker::arena::ArenaParams,
+        step_us: f64,
+    ) {
+        self.frames += 1;
+        self.acquired |= record.detection.is_some();
+        let in_view = camera.contains(truth.walker_px);
+        if !self.acquired && in_view {
+            self.acquisition_frames += 1;
+        } else if !in_view || record.detection.is_none() {
+            self.lost_frames += 1;
+        }
+        let (walker, robot) = (truth.walker.position, truth.robot.translation());
+        if let Some((last_walker, last_robot)) = self.last {
+            self.walker_path_m += walker.distance(last_walker);
+            self.robot_path_m += robot.distance(last_robot);
+        }
+        self.last = Some((walker, robot));
+        let centre = Vec2::new(camera.principal_u_px, camera.principal_v_px);
+        self.max_offcentre_px = self.max_offcentre_px.max(truth.walker_px.distance(centre));
+        self.step_us_sum += step_us;
+        self.max_step_us = self.max_step_us.max(step_us);
+        self.left_arena |= !arena.contains(robot);
+    }
+}
+
+fn write_row(file: &mut impl Write, r: &StepRecord, truth_px: &Vec2) -> std::io::Result<()> {
+    let (du, dv, area, confidence) = match r.detection {
+        Some(d) => (
+            format!("{:.3}", d.position_px.x),
+            format!("{:.3}", d.position_px.y),
+            format!("{:.1}", d.area_px),
+            format!("{:.3}", d.confidence),
+        ),
+        None => Default::default(),
+    };
+    let zone = r.zone.map_or(String::new(), |z| z.number().to_string());
+    let mode = match r.mode {
+        tracker::Mode::Acquiring => "acquiring",
+        tracker::Mode::Tracking => "tracking",
+        tracker::Mode::Lost => "lost",
+    };
+    writeln!(
+        file,
+        "{},{:.6},{mode},{du},{dv},{zone},{:.6},{:.6},{:.6},{:.5},{:.5},{:.3},{:.3},{area},{confidence}",
+        r.frame,
+        r.frame_time_s,
+        r.odometry.x,
+        r.odometry.y,
+        r.odometry.theta,
+        r.command.right_m_s,
+        r.command.left_m_s,
+        truth_px.x,
+        truth_px.y
+    )
+}

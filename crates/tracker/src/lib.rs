@@ -1,0 +1,24 @@
+//! The real-time loop of the instrument (paper §III.A-B): find the walker,
+//! follow it with a region of interest, and drive the robot so that it never
+//! leaves the camera's view.
+//!
+//! - [`Tracker`]: the per-frame logic (acquisition, ROI tracking, zones,
+//!   drive), pure and deterministic;
+//! - [`run`]: the loop over any world that implements `hal`'s
+//!   `FrameSource + Drive + Clock` (the simulator, the robot, a replay);
+//! - [`zones`], [`predictor`], [`arena`], [`history`]: its parts.
+
+pub mod arena;
+mod error;
+pub mod history;
+pub mod params;
+pub mod predictor;
+mod run;
+mod tracker;
+pub mod zones;
+
+pub use error::TrackerError;
+pub use params::{RoiParams, TrackerParams};
+pub use run::{run, RunEnd};
+pub use tracker::{Mode, RobotSetup, StepRecord, Tracker};
+pub use zones::{Radius, Zone, ZoneParams, Zones};

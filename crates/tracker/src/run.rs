@@ -1,0 +1,59 @@
+//! The loop itself: frames in, commands out, through the `hal` traits only.
+//! The same function runs the simulator, the robot and a replay.
+
+use std::time::Instant;
+
+use hal::{Clock, Drive, Frame, FrameSource, HalError};
+
+use crate::tracker::{StepRecord, Tracker};
+use crate::TrackerError;
+
+/// Why the loop ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RunEnd {
+    /// The frame source ran out (end of a simulation or a recording).
+    EndOfStream,
+    /// The observer asked to stop.
+    Stopped,
+}
+
+/// Runs `tracker` on `world` until the frames end or `observe` returns
+/// `false`. For every frame `observe` receives the tracker's record, the
+/// world (for ground truth, in simulation) and the time the tracker took,
+/// microseconds of wall time: an instrument reading, never an input to a
+/// decision. The drive is stopped when the loop ends, however it ends.
+pub fn run<W, F>(world: &mut W, tracker: &mut Tracker, mut observe: F) -> Result<RunEnd, TrackerError>
+where
+    W: FrameSource + Drive + Clock,
+    F: FnMut(&StepRecord, &W, f64) -> bool,
+{
+    let (width, height) = world.frame_size();
+    let mut frame = Frame::new(width, height);
+    let outcome = loop {
+        match world.next_frame(&mut frame) {
+            Ok(()) => {}
+            Err(HalError::EndOfStream { .. }) => break Ok(RunEnd::EndOfStream),
+            Err(e) => break Err(e.into()),
+        }
+        let encoders = match world.read_encoders() {
+            Ok(reading) => reading,
+            Err(e) => break Err(e.into()),
+        };
+        let started = Instant::now();
+        let record = match tracker.step(&frame, encoders, world.now_s()) {
+            Ok(record) => record,
+            Err(e) => break Err(e),
+        };
+        let step_us = started.elapsed().as_secs_f64() * 1e6;
+        if let Err(e) = world.command(record.command) {
+            break Err(e.into());
+        }
+        if !observe(&record, world, step_us) {
+            break Ok(RunEnd::Stopped);
+        }
+    };
+    let stopped = world.stop();
+    let end = outcome?;
+    stopped?;
+    Ok(end)
+}

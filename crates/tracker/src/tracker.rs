@@ -1,0 +1,328 @@
+//! The real-time tracker: one call per frame, pure logic (no I/O, no
+//! system time), so the simulator, the robot and a replayed recording all
+//! drive it the same way and the same inputs give the same decisions.
+//!
+//! Per frame:
+//! 1. odometry from the encoder counts (wrap-safe deltas, second-order
+//!    Runge-Kutta), its pose stored with the reading's time;
+//! 2. the camera pose at the frame's mid-exposure, interpolated from that
+//!    history (the frame is some tens of ms old when it arrives);
+//! 3. the walker:
+//!    - *acquiring*: frame differencing against a reference taken while the
+//!      robot stands, until the walker moves (or from a pixel the user gave);
+//!    - *tracking*: the predicted ground position projected into the frame
+//!      centres the ROI, sized from the walker's length; the detector looks
+//!      inside it; a detection updates the predictor;
+//!    - *lost*: no detection: the ROI widens every frame, the robot stops,
+//!      and after `roi.reacquire_after_frames` acquisition starts again.
+//!      No position is ever made up for a frame without a detection.
+//! 4. the zones: idle while the walker is in zones 1-2, drive when it
+//!    enters zone 3, until it is back in zone 1;
+//! 5. the command: the camera-point controller aims the camera at the
+//!    walker's predicted position `latency_s` ahead, within the wheel speed
+//!    and acceleration limits, and the arena guard stops any command that
+//!    would carry the robot out of the arena.
+
+use geometry::{CameraModel, Pose2, Vec2};
+use hal::Frame;
+use robot::{
+    tick_delta, CameraMount, DiffDrive, EncoderCounts, EncoderReading, Odometry, OdometryMethod, WheelSpeeds,
+};
+use serde::Serialize;
+use vision::{Acquisition, AcquisitionResult, Detection, Detector, GrayView, Roi, ThresholdDetector};
+
+use crate::history::PoseHistory;
+use crate::params::TrackerParams;
+use crate::predictor::WalkerPredictor;
+use crate::zones::{Zone, Zones};
+use crate::TrackerError;
+
+/// What the robot is and where it was put down.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RobotSetup {
+    pub camera: CameraModel,
+    pub drive: DiffDrive,
+    pub mount: CameraMount,
+    /// Width of the encoder counters, bits.
+    pub counter_bits: u32,
+    /// The robot's pose in the arena when the run starts.
+    pub start_pose: Pose2,
+}
+
+/// What the tracker is doing about the walker.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Mode {
+    Acquiring,
+    Tracking,
+    Lost,
+}
+
+/// Everything the tracker decided for one frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepRecord {
+    pub frame: u64,
+    /// Mid-exposure time of the frame, seconds.
+    pub frame_time_s: f64,
+    /// Time of the decision, seconds.
+    pub now_s: f64,
+    pub mode: Mode,
+    pub roi: Option<Roi>,
+    pub detection: Option<Detection>,
+    /// Where the detection puts the walker on the ground (odometry frame).
+    pub walker_ground: Option<Vec2>,
+    pub zone: Option<Zone>,
+    pub driving: bool,
+    /// The robot's pose by odometry, at `now_s`.
+    pub odometry: Pose2,
+    pub command: WheelSpeeds,
+}
+
+pub struct Tracker {
+    params: TrackerParams,
+    setup: RobotSetup,
+    zones: Zones,
+    detector: ThresholdDetector,
+    acquisition: Acquisition,
+    odometry: Odometry,
+    last_counts: Option<EncoderCounts>,
+    history: PoseHistory,
+    predictor: Option<WalkerPredictor>,
+    mode: Mode,
+    lost_frames: u32,
+    body_length_px: f64,
+    body_area_px: Option<f64>,
+    driving: bool,
+    last_command: WheelSpeeds,
+    last_command_s: Option<f64>,
+    start_pixel: Option<Vec2>,
+}
+
+impl Tracker {
+    pub fn new(params: &TrackerParams, setup: RobotSetup) -> Result<Self, TrackerError> {
+        params.validate()?;
+        let zones = Zones::new(&params.zones, setup.camera.width_px, setup.camera.height_px)?;
+        let detector_error = |e: vision::VisionError| TrackerError::Detector(e.to_string());
+        Ok(Self {
+            zones,
+            detector: ThresholdDetector::new(params.detector).map_err(detector_error)?,
+            acquisition: Acquisition::new(params.acquisition).map_err(detector_error)?,
+            odometry: Odometry::new(setup.drive, setup.start_pose, OdometryMethod::RungeKutta2),
+            last_counts: None,
+            history: PoseHistory::new(64),
+            predictor: None,
+            mode: Mode::Acquiring,
+            lost_frames: 0,
+            body_length_px: 16.0,
+            body_area_px: None,
+            driving: false,
+            last_command: WheelSpeeds::ZERO,
+            last_command_s: None,
+            start_pixel: None,
+            params: params.clone(),
+            setup,
+        })
+    }
+
+    pub fn zones(&self) -> &Zones {
+        &self.zones
+    }
+
+    pub fn mode(&self) -> Mode {
+        self.mode
+    }
+
+    /// Starts from a pixel the user points at (where the camera was put down
+    /// over the walker) instead of waiting for the walker to move: the next
+    /// frame looks for the walker around it, and falls back to frame
+    /// differencing if nothing there looks like the walker.
+    pub fn set_start_pixel(&mut self, pixel: Vec2) {
+        self.start_pixel = Some(pixel);
+    }
+
+    /// One frame: `encoders` read just after the frame arrived, at `now_s`.
+    pub fn step(
+        &mut self,
+        frame: &Frame,
+        encoders: EncoderReading,
+        now_s: f64,
+    ) -> Result<StepRecord, TrackerError> {
+        self.update_odometry(encoders);
+        let view = view_of(frame)?;
+        let frame_time_s = frame.mid_exposure_s();
+        let robot_at_frame = self.history.at(frame_time_s).unwrap_or(self.odometry.pose());
+        let camera_pose = self.setup.mount.camera_pose(&robot_at_frame);
+
+        let (roi, detection) = match self.mode {
+            Mode::Acquiring => (None, self.acquire(&view, frame_time_s, &robot_at_frame)),
+            Mode::Tracking | Mode::Lost => self.track(&view, frame_time_s, &camera_pose),
+        };
+        let walker_ground = detection.map(|d| self.setup.camera.pixel_to_ground(&camera_pose, d.position_px));
+        let zone = detection.map(|d| self.zones.classify(d.position_px));
+        self.driving = match zone {
+            Some(Zone::Outer) => true,
+            Some(Zone::Inner) | None => false,
+            Some(Zone::Middle) => self.driving,
+        };
+        let command = self.command(now_s);
+        Ok(StepRecord {
+            frame: frame.index,
+            frame_time_s,
+            now_s,
+            mode: self.mode,
+            roi,
+            detection,
+            walker_ground,
+            zone,
+            driving: self.driving,
+            odometry: self.odometry.pose(),
+            command,
+        })
+    }
+
+    fn update_odometry(&mut self, encoders: EncoderReading) {
+        if let Some(last) = self.last_counts {
+            let bits = self.setup.counter_bits;
+            self.odometry.update_ticks(
+                tick_delta(last.right, encoders.counts.right, bits),
+                tick_delta(last.left, encoders.counts.left, bits),
+            );
+        }
+        self.last_counts = Some(encoders.counts);
+        self.history.push(encoders.time_s, self.odometry.pose());
+    }
+
+    fn acquire(&mut self, view: &GrayView<'_>, time_s: f64, robot: &Pose2) -> Option<Detection> {
+        if let Some(pixel) = self.start_pixel.take() {
+            let half = 2.0 * self.params.roi.min_half_px;
+            let found = Roi::around(pixel, half, view.width, view.height)
+                .and_then(|roi| self.detector.detect(view, &roi, Some(pixel), None));
+            if let Some(detection) = found {
+                self.found(time_s, robot, &detection);
+                return Some(detection);
+            }
+        }
+        // Frame differencing needs a still camera: the robot stops first.
+        if self.last_command != WheelSpeeds::ZERO {
+            self.acquisition.reset();
+            return None;
+        }
+        match self.acquisition.update(view) {
+            AcquisitionResult::Found { position_px } => {
+                let roi = Roi::around(position_px, self.params.roi.min_half_px, view.width, view.height)?;
+                let detection = self.detector.detect(view, &roi, Some(position_px), None)?;
+                self.found(time_s, robot, &detection);
+                Some(detection)
+            }
+            AcquisitionResult::Waiting => None,
+        }
+    }
+
+    fn found(&mut self, time_s: f64, robot: &Pose2, detection: &Detection) {
+        let camera = self.setup.mount.camera_pose(robot);
+        let ground = self.setup.camera.pixel_to_ground(&camera, detection.position_px);
+        self.predictor = Some(WalkerPredictor::new(self.params.predictor, time_s, ground));
+        self.mode = Mode::Tracking;
+        self.lost_frames = 0;
+        self.learn_size(detection);
+    }
+
+    fn learn_size(&mut self, detection: &Detection) {
+        self.body_length_px = 0.9 * self.body_length_px + 0.1 * detection.length_px;
+        self.body_area_px = Some(match self.body_area_px {
+            Some(area) => 0.9 * area + 0.1 * detection.area_px,
+            None => detection.area_px,
+        });
+    }
+
+    fn track(
+        &mut self,
+        view: &GrayView<'_>,
+        time_s: f64,
+        camera_pose: &Pose2,
+    ) -> (Option<Roi>, Option<Detection>) {
+        let Some(predictor) = self.predictor else {
+            self.mode = Mode::Acquiring;
+            return (None, None);
+        };
+        let expected_px = self
+            .setup
+            .camera
+            .ground_to_pixel(camera_pose, predictor.predict(time_s));
+        let p = &self.params.roi;
+        let base_half = p.min_half_px.max(p.half_body_lengths * self.body_length_px);
+        let widen = p.widen_per_lost_frame.powi(self.lost_frames.min(16) as i32);
+        let half = (base_half * widen).min(f64::from(view.width.max(view.height)));
+        let roi = Roi::around(expected_px, half, view.width, view.height);
+        let min_confidence = self.params.min_confidence;
+        let detection = roi
+            .and_then(|r| {
+                self.detector
+                    .detect(view, &r, Some(expected_px), self.body_area_px)
+            })
+            .filter(|d| d.confidence >= min_confidence);
+        match detection {
+            Some(d) => {
+                let ground = self.setup.camera.pixel_to_ground(camera_pose, d.position_px);
+                if let Some(predictor) = &mut self.predictor {
+                    predictor.update(time_s, ground);
+                }
+                self.learn_size(&d);
+                self.mode = Mode::Tracking;
+                self.lost_frames = 0;
+            }
+            None => {
+                self.lost_frames += 1;
+                self.mode = Mode::Lost;
+                if self.lost_frames > p.reacquire_after_frames {
+                    self.mode = Mode::Acquiring;
+                    self.predictor = None;
+                    self.acquisition.reset();
+                }
+            }
+        }
+        (roi, detection)
+    }
+
+    fn command(&mut self, now_s: f64) -> WheelSpeeds {
+        let pose = self.odometry.pose();
+        let wanted = match (self.driving, self.predictor) {
+            (true, Some(predictor)) if self.mode == Mode::Tracking => {
+                let target = predictor.predict(now_s + self.params.latency_s);
+                self.params.controller.command(
+                    &pose,
+                    target,
+                    &self.setup.drive,
+                    &self.setup.mount,
+                    &self.params.limits,
+                )
+            }
+            _ => WheelSpeeds::ZERO,
+        };
+        let dt = self.last_command_s.map_or(1.0 / 30.0, |t| (now_s - t).max(1e-3));
+        let mut command = self.params.limits.apply(wanted, self.last_command, dt);
+        let (v, _) = self.setup.drive.twist(command);
+        let limits = &self.params.limits;
+        let horizon_s = self.params.latency_s + dt + v.abs() / limits.max_accel_m_s2;
+        if !self.params.arena.allows(&pose, v, horizon_s) {
+            // Brake as hard as the limits allow; the horizon leaves room for it.
+            command = limits.apply(WheelSpeeds::ZERO, self.last_command, dt);
+            self.driving = false;
+        }
+        self.last_command = command;
+        self.last_command_s = Some(now_s);
+        command
+    }
+}
+
+fn view_of(frame: &Frame) -> Result<GrayView<'_>, TrackerError> {
+    GrayView::new(frame.width_px, frame.height_px, &frame.pixels).ok_or_else(|| {
+        TrackerError::Detector(format!(
+            "frame {} holds {} bytes, not {} x {}",
+            frame.index,
+            frame.pixels.len(),
+            frame.width_px,
+            frame.height_px
+        ))
+    })
+}

@@ -1,0 +1,120 @@
+//! Detector throughput on simulated frames. `cargo bench -p walkertrack-vision`.
+//!
+//! - `threshold` in a 64 x 64 and a 96 x 96 ROI around the walker (target:
+//!   well under 50 us), on frames of the `atta` preset (concrete) taken
+//!   while the camera drives (motion blur), cycling through 32 of them;
+//! - `differencing`, `background`, `template` in a 64 x 64 ROI on the same
+//!   frames (background includes its update of the whole frame);
+//! - `acquisition`: one update on a whole 512 x 512 frame against the
+//!   reference, robot standing (target: at most 1 ms).
+
+use divan::{black_box, Bencher};
+use geometry::Vec2;
+use hal::{Drive, Frame, FrameSource};
+use robot::CameraPointController;
+use sim::{Scenario, Simulator};
+use vision::{
+    Acquisition, AcquisitionParams, BackgroundParams, BackgroundSubtraction, Detector, DifferencingParams,
+    FrameDifferencing, GrayView, Roi, TemplateMatcher, TemplateParams, ThresholdDetector,
+};
+
+fn main() {
+    divan::main();
+}
+
+const FRAMES: usize = 32;
+
+/// Frames of the `atta` preset with the walker's true pixel position:
+/// the camera chasing a point circling the walker when `driving`, else
+/// standing. The first 30 frames are skipped when driving (start-up).
+fn frames(driving: bool) -> Vec<(Vec<u8>, Vec2)> {
+    let scenario = Scenario::preset("atta").expect("preset");
+    let mut sim = Simulator::new(&scenario).expect("simulator");
+    let controller = CameraPointController {
+        gain_per_s: 3.0,
+        max_camera_speed_m_s: 0.08,
+        arrive_radius_m: 0.0,
+    };
+    let robot = &scenario.robot;
+    let mut frame = Frame::new(512, 512);
+    let mut out = Vec::new();
+    let skip = if driving { 30 } else { 0 };
+    for k in 0..skip + FRAMES {
+        sim.next_frame(&mut frame).expect("frame");
+        let truth = *sim.last_truth().expect("truth");
+        if driving {
+            let t = truth.time_s;
+            let target = truth.walker.position + Vec2::new((2.1 * t).cos(), (2.1 * t).sin()) * 0.03;
+            let wheels = controller.command(
+                &sim.robot_pose(),
+                target,
+                &robot.drive,
+                &robot.mount,
+                &robot.limits,
+            );
+            sim.command(wheels).expect("command");
+        }
+        if k >= skip {
+            out.push((frame.pixels.clone(), truth.walker_px));
+        }
+    }
+    out
+}
+
+fn view(pixels: &[u8]) -> GrayView<'_> {
+    GrayView::new(512, 512, pixels).expect("512 x 512")
+}
+
+/// Runs `detector` in a `side`-pixel ROI around the walker, frame after frame.
+fn bench_detector(bencher: Bencher, detector: &mut dyn Detector, side: u32) {
+    let frames = frames(true);
+    let half = 0.5 * (f64::from(side) - 1.0);
+    let mut k = 0;
+    bencher.bench_local(|| {
+        let (pixels, truth) = &frames[k % FRAMES];
+        k += 1;
+        let roi = Roi::around(*truth, half, 512, 512).expect("in view");
+        black_box(detector.detect(&view(pixels), &roi, Some(*truth), None))
+    });
+}
+
+#[divan::bench(args = [64, 96])]
+fn threshold(bencher: Bencher, side: u32) {
+    bench_detector(bencher, &mut ThresholdDetector::default(), side);
+}
+
+#[divan::bench]
+fn differencing(bencher: Bencher) {
+    let mut d = FrameDifferencing::new(DifferencingParams::default()).expect("params");
+    bench_detector(bencher, &mut d, 64);
+}
+
+#[divan::bench]
+fn background(bencher: Bencher) {
+    let mut d = BackgroundSubtraction::new(BackgroundParams::default()).expect("params");
+    bench_detector(bencher, &mut d, 64);
+}
+
+#[divan::bench]
+fn template(bencher: Bencher) {
+    let mut d = TemplateMatcher::new(TemplateParams::default()).expect("params");
+    let frames = frames(true);
+    let (pixels, truth) = &frames[0];
+    let roi = Roi::around(*truth, 31.5, 512, 512).expect("in view");
+    d.detect(&view(pixels), &roi, Some(*truth), None);
+    assert!(d.has_template(), "a template was cut");
+    bench_detector(bencher, &mut d, 64);
+}
+
+#[divan::bench]
+fn acquisition(bencher: Bencher) {
+    let frames = frames(false);
+    let mut a = Acquisition::new(AcquisitionParams::default()).expect("params");
+    a.update(&view(&frames[0].0));
+    let mut k = 1;
+    bencher.bench_local(|| {
+        let (pixels, _) = &frames[1 + k % (FRAMES - 1)];
+        k += 1;
+        black_box(a.update(&view(pixels)))
+    });
+}

@@ -1,0 +1,80 @@
+//! Why a detector could not be built: a parameter out of range, or a
+//! template that cannot be used. Per-frame failures are not errors: a
+//! detector that finds nothing returns `None`.
+
+use thiserror::Error;
+
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum VisionError {
+    /// A parameter is outside its valid range; `parameter` names it as it is
+    /// spelled in the parameter struct (and in a configuration file).
+    #[error("vision parameter `{parameter}` = {value}: {reason}")]
+    InvalidParameter {
+        parameter: &'static str,
+        value: f64,
+        reason: &'static str,
+    },
+    /// A template given to the template matcher cannot be used.
+    #[error("template of {width_px} x {height_px} px: {reason}")]
+    InvalidTemplate {
+        width_px: u32,
+        height_px: u32,
+        reason: &'static str,
+    },
+}
+
+impl VisionError {
+    pub(crate) fn invalid(parameter: &'static str, value: f64, reason: &'static str) -> Self {
+        Self::InvalidParameter {
+            parameter,
+            value,
+            reason,
+        }
+    }
+}
+
+/// `Ok` if `value` is finite and `> 0`.
+pub(crate) fn require_positive(parameter: &'static str, value: f64) -> Result<(), VisionError> {
+    if value.is_finite() && value > 0.0 {
+        Ok(())
+    } else {
+        Err(VisionError::invalid(
+            parameter,
+            value,
+            "must be positive and finite",
+        ))
+    }
+}
+
+/// `Ok` if `1 <= min_area_px <= max_area_px`; `names` are the two
+/// parameters' names, for the error.
+pub(crate) fn require_area_range(
+    names: (&'static str, &'static str),
+    min_area_px: u32,
+    max_area_px: u32,
+) -> Result<(), VisionError> {
+    if min_area_px == 0 {
+        return Err(VisionError::invalid(names.0, 0.0, "must be at least 1"));
+    }
+    if max_area_px < min_area_px {
+        return Err(VisionError::invalid(
+            names.1,
+            f64::from(max_area_px),
+            "must be at least the minimum area",
+        ));
+    }
+    Ok(())
+}
+
+/// `Ok` if `value` is a grey-level difference in `(0, 255]`.
+pub(crate) fn require_level(parameter: &'static str, value: f64) -> Result<(), VisionError> {
+    if value.is_finite() && value > 0.0 && value <= 255.0 {
+        Ok(())
+    } else {
+        Err(VisionError::invalid(
+            parameter,
+            value,
+            "must be in (0, 255] grey levels",
+        ))
+    }
+}
