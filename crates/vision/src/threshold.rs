@@ -606,9 +606,13 @@ impl Detector for ThresholdDetector {
         };
         // A candidate must be compact (no longer than an ellipse of axis
         // ratio 8): a dark line across the ROI is a seam, not a walker.
+        // With an expected area, fragments under a quarter of it (the head
+        // cut from the body by a seam, a pore) are not the walker either.
+        let expected_area = expected_area_px.filter(|e| e.is_finite() && *e > 0.0);
+        let big_enough = |b: &Blob| expected_area.is_none_or(|e| f64::from(b.area) >= 0.25 * e);
         let accept = |b: &Blob, labels: &[u32]| {
             let (length, _) = b.moments.shape(1.0);
-            f64::from(b.area) >= length * length / 10.0 && clear(b, labels).is_some()
+            f64::from(b.area) >= length * length / 10.0 && big_enough(b) && clear(b, labels).is_some()
         };
         let first = self
             .labeller
