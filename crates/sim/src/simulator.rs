@@ -6,10 +6,11 @@
 //! taking effect after `robot.command_latency_s`, an exposure starting at
 //! `k / fps`, an exposure ending `exposure_s` later) and renders each frame
 //! when its exposure ends, with motion blur from the poses at both ends. A
-//! frame reaches the loop `sensor.delay_s` after its exposure started. If
-//! the loop falls behind, at most [`MAX_QUEUED_FRAMES`] wait, and older ones
-//! are dropped (their indices are skipped), as a camera driver's ring
-//! buffer would. Ground truth for every delivered frame is kept beside it.
+//! frame reaches the loop `sensor.delay_s` after its exposure started (the
+//! delay may span several frame intervals: frames in flight are never
+//! dropped). If the loop falls behind, at most [`MAX_QUEUED_FRAMES`]
+//! delivered frames wait, and older ones are dropped (their indices are
+//! skipped), as a camera driver's ring buffer would. Ground truth for every delivered frame is kept beside it.
 
 use std::collections::VecDeque;
 
@@ -211,7 +212,11 @@ impl Simulator {
         };
         self.renderer
             .render(&mut self.cache, &self.body, &walker_pose, &exposure, &mut pixels)?;
-        if self.ready.len() >= MAX_QUEUED_FRAMES {
+        // Frames still in flight (exposed but not yet delivered by the
+        // camera) are never dropped; of those already available to the
+        // loop, only the newest MAX_QUEUED_FRAMES are kept.
+        let available = self.ready.iter().take_while(|f| f.available_s <= self.now_s).count();
+        if available >= MAX_QUEUED_FRAMES {
             if let Some(old) = self.ready.pop_front() {
                 self.spare_buffers.push(old.pixels);
                 self.frames_dropped += 1;

@@ -106,6 +106,20 @@ fn frames_arrive_at_the_frame_rate_after_the_delay() {
 }
 
 #[test]
+fn a_delay_of_several_frames_delivers_every_frame_in_order() {
+    let mut scenario = Scenario::atta();
+    scenario.sensor.delay_s = 0.2;
+    let mut sim = Simulator::new(&scenario).unwrap();
+    let mut frame = Frame::new(512, 512);
+    for k in 0..40u64 {
+        sim.next_frame(&mut frame).unwrap();
+        assert_eq!(frame.index, k);
+        assert!((sim.now_s() - (k as f64 / scenario.fps + 0.2)).abs() < 1e-9);
+    }
+    assert_eq!(sim.frames_dropped(), 0);
+}
+
+#[test]
 fn the_run_ends_after_its_duration() {
     let mut scenario = Scenario::atta();
     scenario.duration_s = 1.0;
