@@ -215,7 +215,11 @@ impl Simulator {
         // Frames still in flight (exposed but not yet delivered by the
         // camera) are never dropped; of those already available to the
         // loop, only the newest MAX_QUEUED_FRAMES are kept.
-        let available = self.ready.iter().take_while(|f| f.available_s <= self.now_s).count();
+        let available = self
+            .ready
+            .iter()
+            .take_while(|f| f.available_s <= self.now_s)
+            .count();
         if available >= MAX_QUEUED_FRAMES {
             if let Some(old) = self.ready.pop_front() {
                 self.spare_buffers.push(old.pixels);
