@@ -28,8 +28,11 @@ pub struct Args {
     config: Option<PathBuf>,
     /// Find the walker by frame differencing when it first moves, instead of
     /// starting from the centre of the first frame (where it was put down).
-    #[arg(long)]
+    #[arg(long, conflicts_with = "start_pixel")]
     acquire: bool,
+    /// Start from this pixel of the first frame (column,row) instead of its centre.
+    #[arg(long, value_name = "U,V", value_parser = parse_pixel)]
+    start_pixel: Option<(f64, f64)>,
     #[arg(long, value_name = "DIR")]
     out: PathBuf,
     /// Replace the files of an existing, non-empty --out folder.
@@ -38,6 +41,19 @@ pub struct Args {
     /// No progress bar.
     #[arg(long)]
     quiet: bool,
+}
+
+/// `U,V` as two numbers.
+fn parse_pixel(text: &str) -> Result<(f64, f64), String> {
+    let parse = |part: &str| {
+        part.trim()
+            .parse::<f64>()
+            .map_err(|_| format!("`{part}` is not a number"))
+    };
+    match text.split_once(',') {
+        Some((u, v)) => Ok((parse(u)?, parse(v)?)),
+        None => Err(format!("`{text}` is not a pixel: write column,row, e.g. 256,256")),
+    }
 }
 
 /// What `summary.json` holds.
@@ -123,10 +139,15 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         scenario.validate()?;
     }
     let params = tracker_params(&scenario, args.config.as_deref())?;
+    let start = match (&args.start_pixel, args.acquire) {
+        (Some((u, v)), _) => Start::Pixel(Vec2::new(*u, *v)),
+        (None, true) => Start::Acquire,
+        (None, false) => Start::Centre,
+    };
     let outcome = simulate(
         &scenario,
         &params,
-        !args.acquire,
+        start,
         Some(&args.out),
         args.overwrite,
         !args.quiet,
@@ -149,11 +170,22 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
 pub const LOG_HEADER: &str =
     "frame,t,mode,detection_u,detection_v,zone,odometry_x,odometry_y,odometry_theta,command_right,command_left,true_u,true_v,detection_area_px,confidence";
 
+/// How the tracker finds the walker at the start.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Start {
+    /// At the centre of the first frame, where the camera was put down.
+    Centre,
+    /// At a pixel the user points at.
+    Pixel(Vec2),
+    /// By frame differencing, once the walker moves.
+    Acquire,
+}
+
 /// Runs one closed-loop simulation; with `out`, writes `log.csv` there.
 pub fn simulate(
     scenario: &sim::Scenario,
     params: &TrackerParams,
-    start_at_centre: bool,
+    start: Start,
     out: Option<&Path>,
     overwrite: bool,
     progress: bool,
@@ -168,8 +200,20 @@ pub fn simulate(
         start_pose: world.robot_pose(),
     };
     let mut tracker = Tracker::new(params, setup)?;
-    if start_at_centre {
-        tracker.set_start_pixel(tracker.zones().centre());
+    match start {
+        Start::Centre => tracker.set_start_pixel(tracker.zones().centre()),
+        Start::Pixel(pixel) => {
+            anyhow::ensure!(
+                camera.contains(pixel),
+                "--start-pixel {},{} is outside the {}x{} frame",
+                pixel.x,
+                pixel.y,
+                camera.width_px,
+                camera.height_px
+            );
+            tracker.set_start_pixel(pixel);
+        }
+        Start::Acquire => {}
     }
     let mut log = match out {
         Some(dir) => {

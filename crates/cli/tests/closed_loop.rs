@@ -101,6 +101,40 @@ fn acquisition_by_frame_differencing_finds_the_walker() {
 }
 
 #[test]
+fn a_start_pixel_from_the_user_is_accepted_and_checked() {
+    let (s, _) = simulate(
+        "pixel",
+        &[
+            "--scenario",
+            "atta",
+            "--duration",
+            "10",
+            "--start-pixel",
+            "256,256",
+        ],
+    );
+    assert_eq!(s["lost_frames"], 0, "{s:#}");
+    let o = Command::new(env!("CARGO_BIN_EXE_walkertrack"))
+        .args([
+            "simulate",
+            "--scenario",
+            "atta",
+            "--start-pixel",
+            "900,10",
+            "--out",
+        ])
+        .arg(scratch("pixel-bad").join("never"))
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("outside"),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+}
+
+#[test]
 fn a_walker_faster_than_the_robot_is_lost_and_the_robot_stops() {
     let dir = scratch("fast-config");
     let config = dir.join("fast.toml");
