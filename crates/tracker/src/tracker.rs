@@ -255,12 +255,18 @@ impl Tracker {
         let half = (base_half * widen).min(f64::from(view.width.max(view.height)));
         let roi = Roi::around(expected_px, half, view.width, view.height);
         let min_confidence = self.params.min_confidence;
-        let detection = roi
-            .and_then(|r| {
-                self.detector
-                    .detect(view, &r, Some(expected_px), self.body_area_px)
-            })
-            .filter(|d| d.confidence >= min_confidence);
+        let area = self.body_area_px;
+        let mut detect_in = |roi: Option<Roi>| {
+            roi.and_then(|r| self.detector.detect(view, &r, Some(expected_px), area))
+                .filter(|d| d.confidence >= min_confidence)
+        };
+        // A dark line through the ROI (a wood seam) can join the walker into
+        // one component that fails the detector's tests; a tighter ROI cuts
+        // the line shorter, so look once more before calling it lost.
+        let detection = detect_in(roi).or_else(|| {
+            let tight = (0.6 * half).max(p.min_half_px);
+            detect_in(Roi::around(expected_px, tight, view.width, view.height))
+        });
         match detection {
             Some(d) => {
                 let ground = self.setup.camera.pixel_to_ground(camera_pose, d.position_px);
