@@ -11,9 +11,15 @@ pub enum TrackerError {
         value: f64,
         reason: String,
     },
-    /// A detector parameter is out of range.
-    #[error("tracker: detector: {0}")]
-    Detector(String),
+    /// A detector or acquisition parameter is out of range.
+    #[error("tracker: {0}")]
+    Vision(#[from] vision::VisionError),
+    /// A controller or limit parameter is out of range.
+    #[error("tracker: {0}")]
+    Robot(#[from] robot::RobotError),
+    /// A frame the tracker cannot read (wrong size for its buffer).
+    #[error("tracker: frame {frame}: {message}")]
+    BadFrame { frame: u64, message: String },
     /// The camera or the drive failed.
     #[error(transparent)]
     Hal(#[from] hal::HalError),

@@ -103,15 +103,10 @@ impl TrackerParams {
         }
         self.predictor.validate()?;
         self.arena.validate()?;
-        let robot = |e: robot::RobotError| TrackerError::Detector(e.to_string());
-        self.controller.validate().map_err(robot)?;
-        self.limits.validate().map_err(robot)?;
-        self.detector
-            .validate()
-            .map_err(|e| TrackerError::Detector(e.to_string()))?;
-        self.acquisition
-            .validate()
-            .map_err(|e| TrackerError::Detector(e.to_string()))?;
+        self.controller.validate()?;
+        self.limits.validate()?;
+        self.detector.validate()?;
+        self.acquisition.validate()?;
         Ok(())
     }
 }

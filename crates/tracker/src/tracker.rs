@@ -102,11 +102,10 @@ impl Tracker {
     pub fn new(params: &TrackerParams, setup: RobotSetup) -> Result<Self, TrackerError> {
         params.validate()?;
         let zones = Zones::new(&params.zones, setup.camera.width_px, setup.camera.height_px)?;
-        let detector_error = |e: vision::VisionError| TrackerError::Detector(e.to_string());
         Ok(Self {
             zones,
-            detector: ThresholdDetector::new(params.detector).map_err(detector_error)?,
-            acquisition: Acquisition::new(params.acquisition).map_err(detector_error)?,
+            detector: ThresholdDetector::new(params.detector)?,
+            acquisition: Acquisition::new(params.acquisition)?,
             odometry: Odometry::new(setup.drive, setup.start_pose, OdometryMethod::RungeKutta2),
             last_counts: None,
             history: PoseHistory::new(64),
@@ -322,13 +321,13 @@ impl Tracker {
 }
 
 fn view_of(frame: &Frame) -> Result<GrayView<'_>, TrackerError> {
-    GrayView::new(frame.width_px, frame.height_px, &frame.pixels).ok_or_else(|| {
-        TrackerError::Detector(format!(
-            "frame {} holds {} bytes, not {} x {}",
-            frame.index,
+    GrayView::new(frame.width_px, frame.height_px, &frame.pixels).ok_or_else(|| TrackerError::BadFrame {
+        frame: frame.index,
+        message: format!(
+            "holds {} bytes, not {} x {}",
             frame.pixels.len(),
             frame.width_px,
             frame.height_px
-        ))
+        ),
     })
 }
