@@ -10,9 +10,6 @@
 
 use divan::{black_box, Bencher};
 use geometry::Vec2;
-use hal::{Drive, Frame, FrameSource};
-use robot::CameraPointController;
-use sim::{Scenario, Simulator};
 use vision::{
     Acquisition, AcquisitionParams, BackgroundParams, BackgroundSubtraction, Detector, DifferencingParams,
     FrameDifferencing, GrayView, Roi, TemplateMatcher, TemplateParams, ThresholdDetector,
@@ -24,41 +21,13 @@ fn main() {
 
 const FRAMES: usize = 32;
 
-/// Frames of the `atta` preset with the walker's true pixel position:
-/// the camera chasing a point circling the walker when `driving`, else
-/// standing. The first 30 frames are skipped when driving (start-up).
+#[path = "../tests/support/mod.rs"]
+mod support;
+
+/// The frames the benchmarks cycle through (see `tests/support`): the
+/// first 30 are skipped when driving (start-up).
 fn frames(driving: bool) -> Vec<(Vec<u8>, Vec2)> {
-    let scenario = Scenario::preset("atta").expect("preset");
-    let mut sim = Simulator::new(&scenario).expect("simulator");
-    let controller = CameraPointController {
-        gain_per_s: 3.0,
-        max_camera_speed_m_s: 0.08,
-        arrive_radius_m: 0.0,
-    };
-    let robot = &scenario.robot;
-    let mut frame = Frame::new(512, 512);
-    let mut out = Vec::new();
-    let skip = if driving { 30 } else { 0 };
-    for k in 0..skip + FRAMES {
-        sim.next_frame(&mut frame).expect("frame");
-        let truth = *sim.last_truth().expect("truth");
-        if driving {
-            let t = truth.time_s;
-            let target = truth.walker.position + Vec2::new((2.1 * t).cos(), (2.1 * t).sin()) * 0.03;
-            let wheels = controller.command(
-                &sim.robot_pose(),
-                target,
-                &robot.drive,
-                &robot.mount,
-                &robot.limits,
-            );
-            sim.command(wheels).expect("command");
-        }
-        if k >= skip {
-            out.push((frame.pixels.clone(), truth.walker_px));
-        }
-    }
-    out
+    support::record("atta", if driving { 30 } else { 0 }, FRAMES, driving)
 }
 
 fn view(pixels: &[u8]) -> GrayView<'_> {

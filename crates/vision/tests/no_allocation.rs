@@ -7,9 +7,6 @@ use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 
 use geometry::Vec2;
-use hal::{Drive, Frame, FrameSource};
-use robot::CameraPointController;
-use sim::{Scenario, Simulator};
 use vision::{
     Acquisition, AcquisitionParams, AcquisitionResult, BackgroundParams, BackgroundSubtraction, Detector,
     DifferencingParams, FrameDifferencing, GrayView, Roi, TemplateMatcher, TemplateParams, ThresholdDetector,
@@ -49,37 +46,11 @@ fn allocations() -> usize {
     ALLOCATIONS.with(Cell::get)
 }
 
-/// 40 frames of `atta`, with the camera driving (see `sim_frames.rs`) or
-/// standing, and the walker's true pixel position in each.
+mod support;
+
+/// 40 frames of `atta`, the camera driving or standing (see `support`).
 fn frames(driving: bool) -> Vec<(Vec<u8>, Vec2)> {
-    let scenario = Scenario::preset("atta").expect("preset");
-    let mut sim = Simulator::new(&scenario).expect("simulator");
-    let controller = CameraPointController {
-        gain_per_s: 3.0,
-        max_camera_speed_m_s: 0.08,
-        arrive_radius_m: 0.0,
-    };
-    let robot = &scenario.robot;
-    let mut frame = Frame::new(512, 512);
-    (0..40)
-        .map(|_| {
-            sim.next_frame(&mut frame).expect("frame");
-            let truth = *sim.last_truth().expect("truth");
-            if driving {
-                let t = truth.time_s;
-                let target = truth.walker.position + Vec2::new((2.1 * t).cos(), (2.1 * t).sin()) * 0.03;
-                let wheels = controller.command(
-                    &sim.robot_pose(),
-                    target,
-                    &robot.drive,
-                    &robot.mount,
-                    &robot.limits,
-                );
-                sim.command(wheels).expect("command");
-            }
-            (frame.pixels.clone(), truth.walker_px)
-        })
-        .collect()
+    support::record("atta", 0, 40, driving)
 }
 
 fn view(pixels: &[u8]) -> GrayView<'_> {

@@ -4,10 +4,12 @@
 //!
 //! Run with `--nocapture` to see the measured accuracies.
 
-use geometry::Vec2;
-use hal::{Drive, Frame, FrameSource};
-use robot::CameraPointController;
+use hal::{Frame, FrameSource};
 use sim::{Scenario, Simulator};
+// Only the steering of `support` is needed here, not its recording.
+#[allow(dead_code)]
+mod support;
+
 use vision::{Acquisition, AcquisitionParams, AcquisitionResult, Detector, GrayView, Roi, ThresholdDetector};
 
 /// Errors of a detector in a square ROI of half side `half_px` around the truth over `frames`
@@ -24,12 +26,6 @@ fn errors_while_driving(
 ) -> (Vec<f64>, f64) {
     let scenario = Scenario::preset(preset).expect("preset");
     let mut sim = Simulator::new(&scenario).expect("simulator");
-    let controller = CameraPointController {
-        gain_per_s: 3.0,
-        max_camera_speed_m_s: 0.08,
-        arrive_radius_m: 0.0,
-    };
-    let robot = &scenario.robot;
     let mut frame = Frame::new(512, 512);
     let (mut errors, mut speeds) = (Vec::new(), Vec::new());
     let (mut previous_px, mut previous_camera) = (None, None);
@@ -40,16 +36,7 @@ fn errors_while_driving(
             speeds.push(truth.camera.translation().distance(camera) * scenario.fps);
         }
         previous_camera = Some(truth.camera.translation());
-        let t = truth.time_s;
-        let target = truth.walker.position + Vec2::new((2.1 * t).cos(), (2.1 * t).sin()) * 0.03;
-        let wheels = controller.command(
-            &sim.robot_pose(),
-            target,
-            &robot.drive,
-            &robot.mount,
-            &robot.limits,
-        );
-        sim.command(wheels).expect("command");
+        support::chase_circling_point(&mut sim, &scenario, &truth);
 
         let view = GrayView::new(frame.width_px, frame.height_px, &frame.pixels).expect("frame");
         let roi = Roi::around(truth.walker_px, half_px, 512, 512).expect("walker in view");
