@@ -28,7 +28,7 @@ use hal::Frame;
 use robot::{
     tick_delta, CameraMount, DiffDrive, EncoderCounts, EncoderReading, Odometry, OdometryMethod, WheelSpeeds,
 };
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use vision::{Acquisition, AcquisitionResult, Detection, Detector, GrayView, Roi, ThresholdDetector};
 
 use crate::history::PoseHistory;
@@ -50,7 +50,7 @@ pub struct RobotSetup {
 }
 
 /// What the tracker is doing about the walker.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Mode {
     Acquiring,

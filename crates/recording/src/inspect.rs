@@ -1,0 +1,93 @@
+//! A recording summarised for `walkertrack inspect`: how long, how many
+//! frames at what rate, which channels, the calibration, the gaps where the
+//! source dropped frames, and how much of a cut-off file was recovered.
+
+use serde::Serialize;
+
+use crate::messages::Calibration;
+use crate::reader::{ChannelInfo, Recording};
+
+/// A stretch without frames longer than 1.5 frame periods.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Gap {
+    /// Position of the last frame before the gap.
+    pub after_position: usize,
+    pub from_s: f64,
+    pub to_s: f64,
+    /// Frames the nominal rate would have given in the gap.
+    pub missing_frames: u64,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Inspection {
+    pub path: String,
+    pub software_version: String,
+    pub source: String,
+    pub seed: Option<u64>,
+    pub frames: usize,
+    /// From the first frame's capture to the last's, seconds.
+    pub duration_s: f64,
+    /// Frames per second measured over the recording (0 with fewer than two frames).
+    pub fps: f64,
+    pub channels: Vec<ChannelInfo>,
+    pub calibration: Calibration,
+    pub gaps: Vec<Gap>,
+    pub truncated: bool,
+    pub recovered_frames: usize,
+    pub recovered_chunks: usize,
+    pub file_bytes: u64,
+    pub recovered_bytes: u64,
+    pub problem: Option<String>,
+}
+
+impl Inspection {
+    /// Summarises `recording` from its index alone (no frame is decompressed).
+    pub fn of(recording: &Recording) -> Self {
+        let frames = recording.frame_count();
+        let time = |p: usize| recording.frame_time_s(p).unwrap_or(0.0);
+        let duration_s = if frames > 1 {
+            time(frames - 1) - time(0)
+        } else {
+            0.0
+        };
+        let fps = if duration_s > 0.0 {
+            (frames - 1) as f64 / duration_s
+        } else {
+            0.0
+        };
+        let calibration = *recording.calibration();
+        let period_s = 1.0 / calibration.fps;
+        let gaps = (1..frames)
+            .filter_map(|p| {
+                let (from_s, to_s) = (time(p - 1), time(p));
+                let missing = ((to_s - from_s) / period_s).round() as u64;
+                (to_s - from_s > 1.5 * period_s).then(|| Gap {
+                    after_position: p - 1,
+                    from_s,
+                    to_s,
+                    missing_frames: missing.saturating_sub(1),
+                })
+            })
+            .collect();
+        let metadata = recording.metadata();
+        let recovery = recording.recovery();
+        Self {
+            path: recording.path().display().to_string(),
+            software_version: metadata.software_version.clone(),
+            source: metadata.source.clone(),
+            seed: metadata.seed,
+            frames,
+            duration_s,
+            fps,
+            channels: recording.channels().cloned().collect(),
+            calibration,
+            gaps,
+            truncated: recovery.truncated,
+            recovered_frames: recovery.recovered_frames,
+            recovered_chunks: recovery.recovered_chunks,
+            file_bytes: recovery.file_bytes,
+            recovered_bytes: recovery.recovered_bytes,
+            problem: recovery.problem.clone(),
+        }
+    }
+}
