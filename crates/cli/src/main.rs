@@ -1,6 +1,7 @@
 //! `walkertrack`: the command line of the instrument. Each subcommand lives
 //! in its own module and only parses, calls the libraries and reports.
 
+mod inspect;
 mod output;
 mod sim_frames;
 mod simulate;
@@ -25,6 +26,8 @@ struct Cli {
 enum Command {
     /// Run the closed loop in the simulator: track the walker, keep it in view.
     Simulate(simulate::Args),
+    /// Describe recordings: frames, rate, channels, calibration, gaps, and what a cut-off file still holds.
+    Inspect(inspect::Args),
     /// Render frames of a simulated scenario, the robot driven open loop, with ground truth.
     SimFrames(sim_frames::Args),
     /// List the scenario presets, or print one as TOML (a template for --config files).
@@ -64,6 +67,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::SimFrames(args) => sim_frames::run(&args),
         Command::Simulate(args) => simulate::run(&args),
+        Command::Inspect(args) => inspect::run(&args),
         Command::Scenarios { show } => scenarios(show.as_deref()),
     };
     match result {
@@ -76,18 +80,20 @@ fn main() -> ExitCode {
 }
 
 fn scenarios(show: Option<&str>) -> anyhow::Result<()> {
-    match show {
-        Some(name) => print!("{}", sim::Scenario::preset(name)?.to_toml()),
+    let text = match show {
+        Some(name) => sim::Scenario::preset(name)?.to_toml(),
         None => {
+            let mut text = String::new();
             for name in sim::PRESETS {
                 let s = sim::Scenario::preset(name)?;
-                println!(
-                    "{name:<12} {:>6.0} s  walker: {}",
+                text += &format!(
+                    "{name:<12} {:>6.0} s  walker: {}\n",
                     s.duration_s,
                     s.walker.model_name()
                 );
             }
+            text
         }
-    }
-    Ok(())
+    };
+    output::print_stdout(&text)
 }

@@ -46,3 +46,16 @@ pub fn write_grey_png(path: &Path, width: u32, height: u32, pixels: &[u8]) -> an
         .with_context(|| format!("cannot finish {}", path.display()))?;
     Ok(())
 }
+
+/// Writes `text` to standard output. A reader that went away (`| head`)
+/// ends the output quietly instead of failing the command.
+pub fn print_stdout(text: &str) -> anyhow::Result<()> {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    match out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => {
+            Err(e).context("cannot write to standard output")
+        }
+        _ => Ok(()),
+    }
+}

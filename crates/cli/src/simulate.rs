@@ -1,6 +1,7 @@
 //! `walkertrack simulate`: the closed loop in the simulator. Writes
-//! `summary.json` (how well the walker was kept in view) and `log.csv` (one
-//! row per frame: what the tracker saw and did, and the truth).
+//! `recording.mcap` (every frame, tick, decision and the truth: the run's
+//! data), `summary.json` (how well the walker was kept in view) and `log.csv`
+//! (one row per frame: what the tracker saw and did, and the truth).
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -215,9 +216,17 @@ pub fn simulate(
         }
         Start::Acquire => {}
     }
+    let mut recorder = None;
     let mut log = match out {
         Some(dir) => {
             prepare_dir(dir, overwrite)?;
+            let path = dir.join(RECORDING_FILE);
+            let metadata = run_metadata(scenario, params, &setup)?;
+            let options = recording::WriterOptions {
+                overwrite,
+                ..Default::default()
+            };
+            recorder = Some(recording::RecordingWriter::create(&path, &metadata, options)?);
             let path = dir.join("log.csv");
             let mut file = std::io::BufWriter::new(
                 std::fs::File::create(&path).with_context(|| format!("cannot create {}", path.display()))?,
@@ -240,11 +249,20 @@ pub fn simulate(
     });
     let mut stats = Stats::default();
     let mut log_error = None;
-    tracker::run(&mut world, &mut tracker, |record, world, step_us| {
-        let Some(truth) = world.last_truth().copied() else {
+    let mut record_error = None;
+    tracker::run(&mut world, &mut tracker, |observation, world| {
+        let record = observation.record;
+        let truth = world.last_truth().copied();
+        if let Some(writer) = &mut recorder {
+            if let Err(e) = record_step(writer, observation, truth.as_ref()) {
+                record_error = Some(e);
+                return false;
+            }
+        }
+        let Some(truth) = truth else {
             return true;
         };
-        stats.add(record, &truth, &camera, &params.arena, step_us);
+        stats.add(record, &truth, &camera, &params.arena, observation.step_us);
         if let Some(file) = &mut log {
             if let Err(e) = write_row(file, record, &truth.walker_px) {
                 log_error = Some(e);
@@ -259,8 +277,17 @@ pub fn simulate(
     if let Some(bar) = bar {
         bar.finish_and_clear();
     }
+    if let Some(e) = record_error {
+        return Err(e).context("recording stopped the run");
+    }
     if let Some(e) = log_error {
         return Err(e).context("cannot write log.csv");
+    }
+    if let Some(writer) = recorder {
+        let path = writer.path().to_path_buf();
+        writer
+            .finish()
+            .with_context(|| format!("cannot finish {}", path.display()))?;
     }
     if let Some(mut file) = log {
         file.flush().context("cannot write log.csv")?;
@@ -280,6 +307,64 @@ pub fn simulate(
         left_arena: stats.left_arena,
         frames_dropped: world.frames_dropped(),
     })
+}
+
+/// The recording's name in an output folder.
+pub const RECORDING_FILE: &str = "recording.mcap";
+
+/// What a recording needs to be processed alone.
+fn run_metadata(
+    scenario: &sim::Scenario,
+    params: &TrackerParams,
+    setup: &RobotSetup,
+) -> anyhow::Result<recording::RunMetadata> {
+    Ok(recording::RunMetadata {
+        format_version: recording::FORMAT_VERSION,
+        software_version: env!("CARGO_PKG_VERSION").to_string(),
+        source: "simulator".to_string(),
+        seed: Some(scenario.seed),
+        calibration: recording::Calibration::new(
+            setup.camera,
+            setup.mount,
+            setup.drive,
+            setup.counter_bits,
+            scenario.fps,
+        ),
+        scenario_toml: scenario.to_toml(),
+        tracker_config_json: serde_json::to_string(params)?,
+        start_pose: Some(setup.start_pose.into()),
+    })
+}
+
+/// One frame of the loop into the recording: pixels, ticks, decision,
+/// command and, in simulation, the truth.
+fn record_step(
+    writer: &mut recording::RecordingWriter,
+    observation: &tracker::Observation<'_>,
+    truth: Option<&sim::FrameTruth>,
+) -> Result<(), recording::RecordingError> {
+    let record = observation.record;
+    writer.write_frame(observation.frame)?;
+    writer.write_encoders(observation.encoders)?;
+    writer.write_tracker(&recording::TrackerState::from(record))?;
+    writer.write_command(recording::CommandRecord::new(record.now_s, record.command))?;
+    if let Some(truth) = truth {
+        writer.write_truth(&recording::TruthRecord {
+            frame: truth.frame,
+            time_s: truth.time_s,
+            walker: recording::PoseRecord {
+                x: truth.walker.position.x,
+                y: truth.walker.position.y,
+                theta: truth.walker.heading_rad,
+            },
+            walker_moving: truth.walker.moving,
+            robot: truth.robot.into(),
+            camera: truth.camera.into(),
+            walker_u_px: truth.walker_px.x,
+            walker_v_px: truth.walker_px.y,
+        })?;
+    }
+    Ok(())
 }
 
 #[derive(Default)]

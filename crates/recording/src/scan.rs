@@ -48,7 +48,8 @@ pub struct Scan {
     pub metadata: BTreeMap<String, BTreeMap<String, String>>,
     /// End of the last record read whole: everything before it is usable.
     pub recovered_bytes: u64,
-    /// The data section ended properly (a DataEnd record was reached).
+    /// The file is whole: its data section ended properly (a DataEnd record)
+    /// and the file ends with the MCAP magic.
     pub complete: bool,
     /// Why the scan stopped early, if it did: offset and reason.
     pub problem: Option<String>,
@@ -104,7 +105,16 @@ pub fn scan(path: &Path) -> Result<Scan, RecordingError> {
             Ok(Step::Continue) => {}
             Ok(Step::DataEnd) => {
                 scan.recovered_bytes = end;
-                scan.complete = true;
+                let mut tail = [0u8; 8];
+                let ends_with_magic = reader.seek(SeekFrom::End(-8)).is_ok()
+                    && reader.read_exact(&mut tail).is_ok()
+                    && &tail == MAGIC;
+                scan.complete = ends_with_magic && file_bytes >= end + 8;
+                if !scan.complete {
+                    scan.problem = Some(format!(
+                        "the summary after byte {end} is cut off or damaged; every frame before it was recovered"
+                    ));
+                }
                 break;
             }
             Err(reason) => {

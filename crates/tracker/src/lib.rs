@@ -19,6 +19,6 @@ pub mod zones;
 
 pub use error::TrackerError;
 pub use params::{RoiParams, TrackerParams};
-pub use run::{run, RunEnd};
+pub use run::{run, Observation, RunEnd};
 pub use tracker::{Mode, RobotSetup, StepRecord, Tracker};
 pub use zones::{Radius, Zone, ZoneParams, Zones};

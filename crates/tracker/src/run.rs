@@ -4,6 +4,7 @@
 use std::time::Instant;
 
 use hal::{Clock, Drive, Frame, FrameSource, HalError};
+use robot::EncoderReading;
 
 use crate::tracker::{StepRecord, Tracker};
 use crate::TrackerError;
@@ -17,15 +18,27 @@ pub enum RunEnd {
     Stopped,
 }
 
+/// What the loop hands its observer for each frame.
+pub struct Observation<'a> {
+    /// The frame the tracker just processed.
+    pub frame: &'a Frame,
+    /// The encoder reading it used.
+    pub encoders: EncoderReading,
+    /// What the tracker decided.
+    pub record: &'a StepRecord,
+    /// Wall time the step took, microseconds: an instrument reading, never
+    /// an input to a decision.
+    pub step_us: f64,
+}
+
 /// Runs `tracker` on `world` until the frames end or `observe` returns
-/// `false`. For every frame `observe` receives the tracker's record, the
-/// world (for ground truth, in simulation) and the time the tracker took,
-/// microseconds of wall time: an instrument reading, never an input to a
-/// decision. The drive is stopped when the loop ends, however it ends.
+/// `false`. After every step (its command already sent) `observe` receives
+/// the [`Observation`] and the world (for ground truth, in simulation). The
+/// drive is stopped when the loop ends, however it ends.
 pub fn run<W, F>(world: &mut W, tracker: &mut Tracker, mut observe: F) -> Result<RunEnd, TrackerError>
 where
     W: FrameSource + Drive + Clock,
-    F: FnMut(&StepRecord, &W, f64) -> bool,
+    F: FnMut(&Observation<'_>, &W) -> bool,
 {
     let (width, height) = world.frame_size();
     let mut frame = Frame::new(width, height);
@@ -48,7 +61,13 @@ where
         if let Err(e) = world.command(record.command) {
             break Err(e.into());
         }
-        if !observe(&record, world, step_us) {
+        let observation = Observation {
+            frame: &frame,
+            encoders,
+            record: &record,
+            step_us,
+        };
+        if !observe(&observation, world) {
             break Ok(RunEnd::Stopped);
         }
     };

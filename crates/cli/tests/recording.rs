@@ -1,0 +1,187 @@
+//! `walkertrack simulate` records the run; `walkertrack inspect` describes
+//! recordings, whole or cut off by a kill.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+use recording::Recording;
+
+fn walkertrack(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_walkertrack"))
+        .args(args)
+        .output()
+        .expect("the binary runs")
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("walkertrack-recording-{name}"));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn simulate(out: &Path, seconds: &str) -> Output {
+    walkertrack(&[
+        "simulate",
+        "--scenario",
+        "atta",
+        "--seed",
+        "3",
+        "--duration",
+        seconds,
+        "--quiet",
+        "--out",
+        out.to_str().unwrap(),
+    ])
+}
+
+#[test]
+fn simulate_records_every_frame_with_its_truth() {
+    let dir = scratch("simulate");
+    let out = dir.join("run");
+    let o = simulate(&out, "2");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(out.join("summary.json").exists());
+    let recording = Recording::open(&out.join("recording.mcap")).unwrap();
+    assert_eq!(recording.frame_count(), 60);
+    assert!(!recording.recovery().truncated);
+    let metadata = recording.metadata();
+    assert_eq!(metadata.seed, Some(3));
+    assert!(
+        metadata.scenario_toml.contains("atta"),
+        "{}",
+        metadata.scenario_toml
+    );
+    assert!((metadata.calibration.m_per_px - 0.000634).abs() < 1e-5);
+    let mut previous_time = f64::NEG_INFINITY;
+    for frame in recording.frames().unwrap() {
+        let frame = frame.unwrap();
+        assert!(frame.frame.capture_time_s > previous_time);
+        previous_time = frame.frame.capture_time_s;
+        assert_eq!(frame.encoders.len(), 1);
+        let tracker = frame.tracker.expect("tracker state");
+        let truth = frame.truth.expect("truth");
+        assert_eq!(tracker.frame, frame.frame.index);
+        assert_eq!(truth.frame, frame.frame.index);
+        assert_eq!(frame.frame.pixels.len(), 512 * 512);
+    }
+
+    let o = walkertrack(&["inspect", "--json", out.join("recording.mcap").to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let json: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(json["frames"], 60);
+    assert!((json["fps"].as_f64().unwrap() - 30.0).abs() < 1e-6);
+    assert!((json["duration_s"].as_f64().unwrap() - 59.0 / 30.0).abs() < 1e-6);
+    assert_eq!(json["truncated"], false);
+    assert_eq!(json["recovered_frames"], 60);
+    let topics: Vec<&str> = json["channels"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| c["topic"].as_str().unwrap())
+        .collect();
+    for topic in [
+        "/camera/image",
+        "/robot/encoders",
+        "/robot/odometry",
+        "/tracker/state",
+        "/robot/command",
+        "/truth",
+    ] {
+        assert!(topics.contains(&topic), "{topic} missing from {topics:?}");
+    }
+}
+
+#[test]
+fn the_same_seed_records_the_same_bytes() {
+    let dir = scratch("determinism");
+    let (a, b) = (dir.join("a"), dir.join("b"));
+    assert!(simulate(&a, "1").status.success());
+    assert!(simulate(&b, "1").status.success());
+    let read = |p: &Path| std::fs::read(p.join("recording.mcap")).unwrap();
+    assert!(
+        read(&a) == read(&b),
+        "two runs of the same seed recorded different bytes"
+    );
+}
+
+#[test]
+fn a_run_killed_with_sigkill_leaves_a_readable_recording() {
+    let dir = scratch("sigkill");
+    let out = dir.join("run");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_walkertrack"))
+        .args([
+            "simulate",
+            "--scenario",
+            "atta",
+            "--duration",
+            "600",
+            "--quiet",
+            "--out",
+        ])
+        .arg(&out)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let path = out.join("recording.mcap");
+    // Wait for a few chunks (about 1.4 MB each) to reach the file.
+    let started = Instant::now();
+    while std::fs::metadata(&path).map(|m| m.len()).unwrap_or(0) < 6_000_000 {
+        assert!(
+            started.elapsed() < Duration::from_secs(120),
+            "the recording never grew"
+        );
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "the run ended before it was killed"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    child.kill().unwrap(); // SIGKILL: no destructor, no summary, no footer.
+    child.wait().unwrap();
+
+    let recording = Recording::open(&path).unwrap();
+    let recovery = recording.recovery();
+    assert!(recovery.truncated, "{recovery:?}");
+    assert!(
+        recording.frame_count() >= 15,
+        "only {} frames recovered",
+        recording.frame_count()
+    );
+    let mut frames = 0;
+    for frame in recording.frames().unwrap() {
+        let frame = frame.unwrap();
+        assert_eq!(frame.position, frames);
+        assert!(frame.tracker.is_some() && frame.truth.is_some());
+        frames += 1;
+    }
+    assert_eq!(frames, recovery.recovered_frames);
+
+    let o = walkertrack(&["inspect", "--json", path.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let json: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(json["truncated"], true);
+    assert_eq!(json["recovered_frames"], frames);
+    let text = walkertrack(&["inspect", path.to_str().unwrap()]);
+    assert!(String::from_utf8_lossy(&text.stdout).contains("CUT OFF"));
+}
+
+#[test]
+fn inspect_names_the_file_it_cannot_read_and_goes_on() {
+    let dir = scratch("inspect_errors");
+    let out = dir.join("run");
+    assert!(simulate(&out, "0.5").status.success());
+    let bogus = dir.join("bogus.mcap");
+    std::fs::write(&bogus, "not a recording").unwrap();
+    let good = out.join("recording.mcap");
+    let o = walkertrack(&["inspect", bogus.to_str().unwrap(), good.to_str().unwrap()]);
+    assert!(!o.status.success());
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        stderr.contains("bogus.mcap") && stderr.contains("not an MCAP file"),
+        "{stderr}"
+    );
+    assert!(String::from_utf8_lossy(&o.stdout).contains("15 frames"));
+}

@@ -1,0 +1,85 @@
+"""Reads a walkertrack recording with the official Python MCAP packages only.
+
+An independent check of the format: every message of every channel is
+decoded by `mcap` (with `mcap-protobuf-support` for the Foxglove protobuf
+channels, and the standard json module for walkertrack's own), and the
+contents are checked for consistency:
+
+    pip install mcap mcap-protobuf-support
+    python tools/read_recording.py out/atta/recording.mcap [--expect-frames N]
+
+Exits non-zero, saying why, when a message does not decode or the channels
+disagree.
+"""
+
+import argparse
+import json
+import sys
+from collections import Counter
+
+from mcap.reader import make_reader
+from mcap_protobuf.decoder import DecoderFactory
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("file")
+    parser.add_argument("--expect-frames", type=int)
+    args = parser.parse_args()
+
+    problems = []
+    counts = Counter()
+    frames_by_sequence = {}
+    info_frames = []
+    with open(args.file, "rb") as stream:
+        reader = make_reader(stream, decoder_factories=[DecoderFactory()])
+        header = reader.get_header()
+        metadata = {m.name: m.metadata for m in reader.iter_metadata()}
+        if "walkertrack" not in metadata:
+            problems.append("no walkertrack metadata record")
+        else:
+            calibration = json.loads(metadata["walkertrack"]["calibration"])
+            width, height = calibration["width_px"], calibration["height_px"]
+        for schema, channel, message in reader.iter_messages():
+            counts[channel.topic] += 1
+            if channel.message_encoding == "json":
+                value = json.loads(message.data)
+                if channel.topic == "/camera/frame_info":
+                    info_frames.append(value["frame"])
+                continue
+        stream.seek(0)
+        reader = make_reader(stream, decoder_factories=[DecoderFactory()])
+        for schema, channel, message, decoded in reader.iter_decoded_messages(
+            topics=["/camera/image", "/robot/odometry", "/tf", "/truth/walker"]
+        ):
+            if channel.topic == "/camera/image":
+                if decoded.encoding != "mono8" or len(decoded.data) != width * height:
+                    problems.append(f"image {message.sequence}: {decoded.encoding}, {len(decoded.data)} bytes")
+                frames_by_sequence[message.sequence] = decoded.timestamp.ToNanoseconds()
+            elif channel.topic == "/tf":
+                if decoded.parent_frame_id not in ("odom", "base_link"):
+                    problems.append(f"unexpected transform parent {decoded.parent_frame_id}")
+            else:
+                q = decoded.pose.orientation
+                norm = q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w
+                if abs(norm - 1.0) > 1e-9:
+                    problems.append(f"{channel.topic}: quaternion of norm {norm}")
+
+    frames = counts["/camera/image"]
+    print(f"{args.file}: profile {header.profile!r}, library {header.library!r}")
+    for topic, count in sorted(counts.items()):
+        print(f"  {topic:<20} {count:>8} messages")
+    if len(info_frames) != frames:
+        problems.append(f"{len(info_frames)} frame_info messages for {frames} images")
+    times = [frames_by_sequence[k] for k in sorted(frames_by_sequence)]
+    if any(b <= a for a, b in zip(times, times[1:])):
+        problems.append("image timestamps do not increase with their sequence numbers")
+    if args.expect_frames is not None and frames != args.expect_frames:
+        problems.append(f"{frames} frames, expected {args.expect_frames}")
+    for problem in problems[:20]:
+        print(f"problem: {problem}", file=sys.stderr)
+    return 1 if problems else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
