@@ -44,8 +44,14 @@ pub struct Args {
 }
 
 fn parse_range(text: &str) -> Result<(f64, f64), String> {
-    let (a, b) = text.split_once(':').ok_or_else(|| format!("`{text}` is not A:B (seconds)"))?;
-    let num = |v: &str| v.trim().parse::<f64>().map_err(|_| format!("`{v}` in `{text}` is not a number"));
+    let (a, b) = text
+        .split_once(':')
+        .ok_or_else(|| format!("`{text}` is not A:B (seconds)"))?;
+    let num = |v: &str| {
+        v.trim()
+            .parse::<f64>()
+            .map_err(|_| format!("`{v}` in `{text}` is not a number"))
+    };
     let (a, b) = (num(a)?, num(b)?);
     if !(a > 0.0 && b > a && b.is_finite()) {
         return Err(format!("`{text}` needs 0 < A < B"));
@@ -54,7 +60,12 @@ fn parse_range(text: &str) -> Result<(f64, f64), String> {
 }
 
 pub fn run(args: &Args) -> anyhow::Result<()> {
-    let mut params = AnalysisParams { dt_s: args.dt, turn_bins: args.bins, turn_step_m: args.step, ..Default::default() };
+    let mut params = AnalysisParams {
+        dt_s: args.dt,
+        turn_bins: args.bins,
+        turn_step_m: args.step,
+        ..Default::default()
+    };
     params.gamma.lag_range_s = args.lag_range;
     crate::output::prepare_dir(&args.out, args.overwrite)?;
 
@@ -82,24 +93,35 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         }
     }
     if !failed.is_empty() {
-        bail!("{} of {} inputs failed: {}", failed.len(), args.files.len(), failed.join("; "));
+        bail!(
+            "{} of {} inputs failed: {}",
+            failed.len(),
+            args.files.len(),
+            failed.join("; ")
+        );
     }
     Ok(())
 }
 
 fn stem(file: &Path) -> String {
-    file.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "trajectory".into())
+    file.file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "trajectory".into())
 }
 
-fn write_analysis(dir: &Path, trajs: &[Trajectory], params: &AnalysisParams, plots: bool) -> anyhow::Result<()> {
+fn write_analysis(
+    dir: &Path,
+    trajs: &[Trajectory],
+    params: &AnalysisParams,
+    plots: bool,
+) -> anyhow::Result<()> {
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     let report = analyze(trajs, params)?;
     let json_path = dir.join("analysis.json");
     let json = serde_json::to_string_pretty(&report).context("cannot serialise the report")?;
     std::fs::write(&json_path, json).with_context(|| format!("cannot write {}", json_path.display()))?;
     if plots {
-        let resampled: Vec<Trajectory> = trajs.to_vec();
-        plot::report_plots(dir, &report, &resampled)?;
+        plot::report_plots(dir, &report, trajs)?;
     }
     println!(
         "{}: gamma = {:.3} ± {:.3} ({}), {} trajectories, path {:.3} m, {} turns",

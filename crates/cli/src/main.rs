@@ -1,6 +1,7 @@
 //! `walkertrack`: the command line of the instrument. Each subcommand lives
 //! in its own module and only parses, calls the libraries and reports.
 
+mod analyze;
 mod inspect;
 mod output;
 mod sim_frames;
@@ -26,6 +27,8 @@ struct Cli {
 enum Command {
     /// Run the closed loop in the simulator: track the walker, keep it in view.
     Simulate(simulate::Args),
+    /// Analyse trajectories: MSD and gamma, turn symmetry, statistics, plots.
+    Analyze(analyze::Args),
     /// Describe recordings: frames, rate, channels, calibration, gaps, and what a cut-off file still holds.
     Inspect(inspect::Args),
     /// Render frames of a simulated scenario, the robot driven open loop, with ground truth.
@@ -68,6 +71,7 @@ fn main() -> ExitCode {
         Command::SimFrames(args) => sim_frames::run(&args),
         Command::Simulate(args) => simulate::run(&args),
         Command::Inspect(args) => inspect::run(&args),
+        Command::Analyze(args) => analyze::run(&args),
         Command::Scenarios { show } => scenarios(show.as_deref()),
     };
     match result {

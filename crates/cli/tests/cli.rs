@@ -243,3 +243,40 @@ fn the_walker_in_truth_csv_is_where_the_png_shows_it() {
         );
     }
 }
+
+#[test]
+fn analyze_writes_analysis_json_and_plots_and_names_bad_files() {
+    let dir = scratch("analyze");
+    // A walker going straight at 1 cm/s with a little wobble: ballistic.
+    let mut csv = String::from("t,x,y\n");
+    for k in 0..600 {
+        let t = k as f64 / 30.0;
+        csv += &format!("{t},{},{}\n", 0.01 * t, 0.0005 * (3.0 * t).sin());
+    }
+    let good = dir.join("straight.csv");
+    std::fs::write(&good, csv).unwrap();
+    let out = dir.join("analysis");
+    let o = walkertrack(&["analyze", good.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("analysis.json")).unwrap()).unwrap();
+    let gamma = json["gamma"].as_f64().unwrap();
+    assert!((gamma - 2.0).abs() < 0.05, "gamma {gamma}");
+    assert!((json["path_length_m"].as_f64().unwrap() - 0.1997).abs() < 0.01);
+    let pngs = std::fs::read_dir(&out)
+        .unwrap()
+        .filter(|e| e.as_ref().unwrap().path().extension().is_some_and(|x| x == "png"))
+        .count();
+    assert!(pngs >= 4, "{pngs} plots");
+
+    let bad = dir.join("no_header.csv");
+    std::fs::write(&bad, "0,0,0\n1,1,1\n").unwrap();
+    let o = walkertrack(&[
+        "analyze",
+        bad.to_str().unwrap(),
+        "--out",
+        dir.join("bad").to_str().unwrap(),
+    ]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("no_header.csv"), "{}", stderr(&o));
+}

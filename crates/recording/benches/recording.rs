@@ -18,8 +18,8 @@ use divan::{black_box, Bencher};
 use hal::{Drive, Frame, FrameSource};
 use rand::{Rng, SeedableRng};
 use recording::{
-    Calibration, CommandRecord, PoseRecord, Recording, RecordingWriter, RunMetadata, TrackerState, TruthRecord,
-    WriterOptions, FORMAT_VERSION,
+    Calibration, CommandRecord, PoseRecord, Recording, RecordingWriter, RunMetadata, TrackerState,
+    TruthRecord, WriterOptions, FORMAT_VERSION,
 };
 use robot::WheelSpeeds;
 
@@ -32,7 +32,12 @@ const FRAMES: usize = 300;
 fn simulated_frames(count: usize) -> Vec<Frame> {
     let scenario = sim::Scenario::preset("atta").expect("preset");
     let mut world = sim::Simulator::new(&scenario).expect("simulator");
-    world.command(WheelSpeeds { right_m_s: 0.055, left_m_s: 0.045 }).expect("command");
+    world
+        .command(WheelSpeeds {
+            right_m_s: 0.055,
+            left_m_s: 0.045,
+        })
+        .expect("command");
     let mut frame = Frame::new(512, 512);
     (0..count)
         .map(|_| {
@@ -80,15 +85,29 @@ fn tracker_state(frame: &Frame) -> TrackerState {
 
 fn write_all(writer: &mut RecordingWriter, frame: &Frame, rng: &mut impl Rng) {
     writer.write_frame(frame).expect("frame");
-    let counts = robot::EncoderCounts { right: rng.random_range(0..65536), left: rng.random_range(0..65536) };
+    let counts = robot::EncoderCounts {
+        right: rng.random_range(0..65536),
+        left: rng.random_range(0..65536),
+    };
     writer
-        .write_encoders(robot::EncoderReading { time_s: frame.available_time_s, counts })
+        .write_encoders(robot::EncoderReading {
+            time_s: frame.available_time_s,
+            counts,
+        })
         .expect("encoders");
     writer.write_tracker(&tracker_state(frame)).expect("tracker");
     writer
-        .write_command(CommandRecord { time_s: frame.available_time_s, right_m_s: 0.05, left_m_s: 0.04 })
+        .write_command(CommandRecord {
+            time_s: frame.available_time_s,
+            right_m_s: 0.05,
+            left_m_s: 0.04,
+        })
         .expect("command");
-    let pose = PoseRecord { x: rng.random(), y: rng.random(), theta: rng.random() };
+    let pose = PoseRecord {
+        x: rng.random(),
+        y: rng.random(),
+        theta: rng.random(),
+    };
     let truth = TruthRecord {
         frame: frame.index,
         time_s: frame.mid_exposure_s(),

@@ -72,7 +72,7 @@ pub fn frame_data(k: u64, rng: &mut ChaCha8Rng, width_px: u32, height_px: u32) -
     rng.fill(&mut frame.pixels[..]);
     let counts = EncoderCounts {
         right: (k as u32 * 977) & 0xffff,
-        left: 65_535 - (k as u32 * 311 & 0xffff),
+        left: 65_535 - ((k as u32 * 311) & 0xffff),
     };
     let odometry = Pose2::new(
         rng.random::<f64>(),

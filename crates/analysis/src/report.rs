@@ -1,0 +1,405 @@
+//! The whole analysis of one trajectory or an ensemble in one call
+//! ([`analyze`]), its parameters and its result ([`Report`], serialised as
+//! `analysis.json`).
+
+use serde::Serialize;
+
+use crate::correlation::{forward_velocities, kurtosis_time_avg, psd_from_vacf, vacf_time_avg, Spectrum};
+use crate::error::AnalysisError;
+use crate::gamma::{estimate_gamma, local_slopes, resolve_lag_range, GammaEstimate, GammaParams, LocalSlope};
+use crate::msd::{ensemble_curve, ensemble_msd, mean_std, tamsd, MsdCurve};
+use crate::stats::{
+    convex_hull_area_m2, directional_change_deg_s, emax, fractal_dimension, report_lags, sinuosity_per_m,
+    speeds_m_s, step_lengths_m, straightness, MeanSd,
+};
+use crate::trajectory::Trajectory;
+use crate::turns::{
+    rediscretize, turn_histogram, turn_symmetry, turning_angles, Histogram, TurnReference, TurnSymmetry,
+};
+
+/// What [`analyze`] computes and how.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AnalysisParams {
+    /// Resample every trajectory to this time step (s) first. `None`: keep
+    /// uniformly sampled input, resample other input at its median step.
+    pub dt_s: Option<f64>,
+    pub gamma: GammaParams,
+    /// Bins of the turn-angle histogram over (-pi, pi].
+    pub turn_bins: usize,
+    /// Rediscretise to this step length (m) before taking turning angles,
+    /// sinuosity and E-max. `None`: use the samples as they are.
+    pub turn_step_m: Option<f64>,
+    /// Bins of the speed and step-length histograms (from the smallest value to the largest).
+    pub speed_bins: usize,
+    /// Step sizes of the divider method for the fractal dimension.
+    pub fractal_steps: usize,
+}
+
+impl Default for AnalysisParams {
+    fn default() -> Self {
+        AnalysisParams {
+            dt_s: None,
+            gamma: GammaParams::default(),
+            turn_bins: 36,
+            turn_step_m: None,
+            speed_bins: 40,
+            fractal_steps: 12,
+        }
+    }
+}
+
+/// One input as analysed.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct InputSummary {
+    pub name: String,
+    pub points: usize,
+    pub duration_s: f64,
+    /// True when the input was resampled to the analysis time step.
+    pub resampled: bool,
+    pub path_length_m: f64,
+    pub net_displacement_m: f64,
+    pub speed_mean_m_s: f64,
+    pub straightness: f64,
+    pub convex_hull_area_m2: f64,
+    pub fractal_dimension: Option<crate::stats::FractalDimension>,
+}
+
+/// Turning angles as reported.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TurnAnglesReport {
+    pub bin_edges_rad: Vec<f64>,
+    pub density: Vec<f64>,
+    pub count: Vec<usize>,
+    pub n: usize,
+    pub zero_length_steps_dropped: usize,
+    pub step_length_m: Option<f64>,
+}
+
+impl TurnAnglesReport {
+    pub fn histogram(&self) -> Histogram {
+        Histogram {
+            bin_edges: self.bin_edges_rad.clone(),
+            density: self.density.clone(),
+            count: self.count.clone(),
+        }
+    }
+}
+
+/// A distribution: its histogram (density) and mean/sd.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Distribution {
+    pub bin_edges: Vec<f64>,
+    pub density: Vec<f64>,
+    pub mean: f64,
+    pub sd: f64,
+}
+
+/// A per-lag curve averaged over the ensemble.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct LagCurve {
+    pub lag_s: Vec<f64>,
+    pub mean: Vec<f64>,
+    pub std: Vec<f64>,
+}
+
+/// The mean and spread over trajectories of a spectrum.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SpectrumReport {
+    pub frequency_hz: Vec<f64>,
+    pub mean: Vec<f64>,
+    pub std: Vec<f64>,
+}
+
+/// Everything [`analyze`] found; serialises to `analysis.json`. Ensemble
+/// values (path length, net displacement, speeds...) are means over the
+/// trajectories; `inputs` has each one's own.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Report {
+    pub inputs: Vec<InputSummary>,
+    pub dt_s: f64,
+    pub gamma: f64,
+    pub gamma_stderr: f64,
+    pub regime: crate::gamma::Regime,
+    pub gamma_fit: GammaEstimate,
+    /// Time-averaged MSD, mean and std over trajectories, all lags to 100
+    /// steps then 50 per decade, up to half the longest trajectory.
+    pub msd: MsdCurve,
+    /// The paper's `<|r(t) - r(0)|^2>` over the ensemble, same thinning.
+    pub msd_ensemble: MsdCurve,
+    pub local_slope: LocalSlope,
+    pub turn_angles: TurnAnglesReport,
+    pub mean_turn_rad: f64,
+    pub turn_symmetry: TurnSymmetry,
+    pub speed_mean_m_s: f64,
+    pub speed: Distribution,
+    pub step_length: Distribution,
+    pub path_length_m: f64,
+    pub net_displacement_m: f64,
+    pub straightness: f64,
+    pub sinuosity_per_m: f64,
+    pub emax_a: f64,
+    pub emax_b_m: f64,
+    pub directional_change_deg_s: MeanSd,
+    pub convex_hull_area_m2: f64,
+    /// yupi's `VacfTimeAvgStat`, lags 1 step to the end of the gamma fit range.
+    pub vacf: LagCurve,
+    /// yupi's `KurtosisTimeAvgStat` (Mardia, 8 for Gaussian steps).
+    pub kurtosis: LagCurve,
+    /// yupi's `PsdStat` over the VACF's lags.
+    pub psd: SpectrumReport,
+    /// The pooled turning angles (rad), for comparisons; not serialised.
+    #[serde(skip)]
+    pub turn_angles_rad: Vec<f64>,
+}
+
+/// Analyses one trajectory or an ensemble (several, sharing a time step after
+/// resampling). O(N log N) in the total number of points. Fails on invalid
+/// trajectories, bad parameters, or trajectories too short for the lag range.
+pub fn analyze(trajs: &[Trajectory], params: &AnalysisParams) -> Result<Report, AnalysisError> {
+    if trajs.is_empty() {
+        return Err(AnalysisError::Empty);
+    }
+    if params.turn_bins == 0 || params.speed_bins == 0 {
+        return Err(AnalysisError::param(
+            "bins",
+            params.turn_bins.min(params.speed_bins),
+            "needs at least one bin",
+        ));
+    }
+    let (trajs, resampled, dt_s) = sample_uniformly(trajs, params.dt_s)?;
+    let shortest = trajs.iter().min_by_key(|t| t.len()).ok_or(AnalysisError::Empty)?;
+    let range = resolve_lag_range(&params.gamma, dt_s, shortest.len(), &shortest.name)?;
+    let xys: Vec<&[[f64; 2]]> = trajs.iter().map(|t| t.xy_m.as_slice()).collect();
+
+    // MSD: every lag of every trajectory (one FFT each), then the mean.
+    let longest = trajs.iter().map(Trajectory::len).max().unwrap_or(0);
+    let per_traj: Vec<Vec<f64>> = xys
+        .iter()
+        .map(|xy| tamsd(xy, xy.len() - 1))
+        .collect::<Result<_, _>>()?;
+    let mean_curve = ensemble_curve(
+        &per_traj.iter().map(|c| c[1..].to_vec()).collect::<Vec<_>>(),
+        dt_s,
+        1,
+    );
+    let mut mean_by_lag = vec![0.0];
+    mean_by_lag.extend(&mean_curve.mean);
+    let gamma = estimate_gamma(&xys, &per_traj, &mean_by_lag, dt_s, range, &params.gamma)?;
+    let report_max = (longest / 2).max(range.1);
+    let lags = thin_lags(report_max);
+    let msd = pick(&mean_curve, &lags.iter().map(|l| l - 1).collect::<Vec<_>>());
+    let ensemble = ensemble_msd(&xys, dt_s);
+    let msd_ensemble = pick(&ensemble, &lags);
+    // Beyond a fifth of the shortest track the slopes are mostly noise.
+    let local_slope = local_slopes(&mean_by_lag[..=(shortest.len() / 5).max(range.1)], dt_s, 10);
+
+    // Turns, pooled over the ensemble.
+    let mut angles = vec![];
+    let mut dropped = 0;
+    let mut turn_paths = vec![];
+    for t in &trajs {
+        let path = match params.turn_step_m {
+            Some(step) => rediscretize(&t.xy_m, step)?,
+            None => t.xy_m.clone(),
+        };
+        let ta = turning_angles(&path, TurnReference::Previous);
+        dropped += ta.zero_length_steps_dropped;
+        angles.extend(&ta.angles_rad);
+        turn_paths.push((path, ta.angles_rad));
+    }
+    let hist = turn_histogram(&angles, params.turn_bins)?;
+    let symmetry = turn_symmetry(&angles);
+
+    // Speeds and step lengths, pooled.
+    let speeds: Vec<f64> = trajs.iter().flat_map(speeds_m_s).collect();
+    let steps: Vec<f64> = xys.iter().flat_map(|xy| step_lengths_m(xy)).collect();
+    let speed = distribution(&speeds, params.speed_bins)?;
+    let step_length = distribution(&steps, params.speed_bins)?;
+
+    // Shape statistics, per trajectory then averaged.
+    let inputs: Vec<InputSummary> = trajs
+        .iter()
+        .zip(&resampled)
+        .map(|(t, &resampled)| {
+            let step = MeanSd::of(&step_lengths_m(&t.xy_m)).mean;
+            let path = t.path_length_m();
+            let hi = (100.0 * 2.0 * step).min(path / 10.0);
+            InputSummary {
+                name: t.name.clone(),
+                points: t.len(),
+                duration_s: t.duration_s(),
+                resampled,
+                path_length_m: path,
+                net_displacement_m: t.net_displacement_m(),
+                speed_mean_m_s: path / t.duration_s(),
+                straightness: straightness(&t.xy_m),
+                convex_hull_area_m2: convex_hull_area_m2(&t.xy_m),
+                fractal_dimension: fractal_dimension(&t.xy_m, [2.0 * step, hi], params.fractal_steps),
+            }
+        })
+        .collect();
+    let avg = |f: &dyn Fn(&InputSummary) -> f64| inputs.iter().map(f).sum::<f64>() / inputs.len() as f64;
+    let avg_paths =
+        |f: &PathStat| turn_paths.iter().map(|(p, a)| f(p, a)).sum::<f64>() / turn_paths.len() as f64;
+    let dc: Vec<f64> = trajs.iter().flat_map(directional_change_deg_s).collect();
+
+    // yupi's velocity statistics over the gamma fit's lags.
+    let vacf_max = range.1;
+    let mut vacfs = vec![];
+    let mut psds: Vec<Spectrum> = vec![];
+    for t in &trajs {
+        let v = forward_velocities(t)?;
+        let vacf = vacf_time_avg(&v, vacf_max)?;
+        psds.push(psd_from_vacf(&vacf, dt_s));
+        vacfs.push(vacf);
+    }
+    let vacf_curve = ensemble_curve(&vacfs, dt_s, 1);
+    let k_lags = report_lags(range.1);
+    let kurt: Vec<Vec<f64>> = xys.iter().map(|xy| kurtosis_time_avg(xy, &k_lags)).collect();
+    let kurt_curve = ensemble_curve(&kurt, 1.0, 0);
+    let psd_densities: Vec<Vec<f64>> = psds.iter().map(|s| s.density.clone()).collect();
+    let psd_curve = ensemble_curve(&psd_densities, 1.0, 0);
+
+    Ok(Report {
+        dt_s,
+        gamma: gamma.gamma,
+        gamma_stderr: gamma.gamma_stderr,
+        regime: gamma.regime,
+        gamma_fit: gamma,
+        msd,
+        msd_ensemble,
+        local_slope,
+        turn_angles: TurnAnglesReport {
+            bin_edges_rad: hist.bin_edges.clone(),
+            density: hist.density.clone(),
+            count: hist.count.clone(),
+            n: angles.len(),
+            zero_length_steps_dropped: dropped,
+            step_length_m: params.turn_step_m,
+        },
+        mean_turn_rad: symmetry.mean_rad,
+        turn_symmetry: symmetry,
+        speed_mean_m_s: speed.mean,
+        speed,
+        step_length,
+        path_length_m: avg(&|i| i.path_length_m),
+        net_displacement_m: avg(&|i| i.net_displacement_m),
+        straightness: avg(&|i| i.straightness),
+        sinuosity_per_m: avg_paths(&|p, a| sinuosity_per_m(p, a)),
+        emax_a: avg_paths(&|p, a| emax(p, a).a),
+        emax_b_m: avg_paths(&|p, a| emax(p, a).b_m),
+        directional_change_deg_s: MeanSd::of(&dc),
+        convex_hull_area_m2: avg(&|i| i.convex_hull_area_m2),
+        vacf: LagCurve {
+            lag_s: vacf_curve.lag_s,
+            mean: vacf_curve.mean,
+            std: vacf_curve.std,
+        },
+        kurtosis: LagCurve {
+            lag_s: k_lags.iter().map(|&l| l as f64 * dt_s).collect(),
+            mean: kurt_curve.mean,
+            std: kurt_curve.std,
+        },
+        psd: SpectrumReport {
+            frequency_hz: psds[0].frequency_hz.clone(),
+            mean: psd_curve.mean,
+            std: psd_curve.std,
+        },
+        inputs,
+        turn_angles_rad: angles,
+    })
+}
+
+/// A statistic of a (possibly rediscretised) path and its turning angles.
+type PathStat = dyn Fn(&[[f64; 2]], &[f64]) -> f64;
+
+/// Brings every trajectory to one time step; returns them, whether each was
+/// resampled, and the step. Without `dt_s`, the step is the first
+/// trajectory's (its uniform step, or its median step if it is not uniform).
+fn sample_uniformly(
+    trajs: &[Trajectory],
+    dt_s: Option<f64>,
+) -> Result<(Vec<Trajectory>, Vec<bool>, f64), AnalysisError> {
+    for t in trajs {
+        t.validate()?;
+        if t.len() < 3 {
+            return Err(AnalysisError::TooFewPoints {
+                name: t.name.clone(),
+                points: t.len(),
+                needed: 3,
+                purpose: "an analysis (two steps make one turn)".into(),
+            });
+        }
+    }
+    let dt = match dt_s {
+        Some(dt) if dt.is_finite() && dt > 0.0 => dt,
+        Some(dt) => {
+            return Err(AnalysisError::param(
+                "dt_s",
+                dt,
+                "must be a positive number of seconds",
+            ))
+        }
+        None => trajs[0]
+            .uniform_dt_s()
+            .or(trajs[0].median_dt_s())
+            .ok_or(AnalysisError::Empty)?,
+    };
+    let mut out = vec![];
+    let mut resampled = vec![];
+    for t in trajs {
+        let keep = dt_s.is_none()
+            && t.uniform_dt_s()
+                .is_some_and(|d| (d - dt).abs() <= crate::trajectory::UNIFORM_DT_TOLERANCE * dt);
+        if keep {
+            out.push(t.clone());
+        } else {
+            out.push(t.resample(dt)?);
+        }
+        resampled.push(!keep);
+    }
+    Ok((out, resampled, dt))
+}
+
+/// Lags (steps) reported: all to 100, then about 50 per decade.
+fn thin_lags(max_lag: usize) -> Vec<usize> {
+    let mut lags: Vec<usize> = (1..=max_lag.min(100)).collect();
+    lags.extend(
+        crate::gamma::log_spaced_lags(100, max_lag, 50)
+            .into_iter()
+            .filter(|&l| l > 100),
+    );
+    lags
+}
+
+fn pick(curve: &MsdCurve, idx: &[usize]) -> MsdCurve {
+    let idx: Vec<usize> = idx.iter().copied().filter(|&i| i < curve.lag_s.len()).collect();
+    MsdCurve {
+        lag_s: idx.iter().map(|&i| curve.lag_s[i]).collect(),
+        mean: idx.iter().map(|&i| curve.mean[i]).collect(),
+        std: idx.iter().map(|&i| curve.std[i]).collect(),
+        count: idx.iter().map(|&i| curve.count[i]).collect(),
+    }
+}
+
+fn distribution(values: &[f64], bins: usize) -> Result<Distribution, AnalysisError> {
+    let (lo, hi) = values
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+            (a.min(v), b.max(v))
+        });
+    // A constant value (the virtual walker's step) still gets a visible bin.
+    let (lo, hi) = if hi > lo {
+        (lo, hi)
+    } else {
+        (lo * 0.9, hi * 1.1 + f64::MIN_POSITIVE)
+    };
+    let h = Histogram::new(values, bins, lo, hi)?;
+    let (mean, _) = mean_std(values);
+    Ok(Distribution {
+        bin_edges: h.bin_edges,
+        density: h.density,
+        mean,
+        sd: MeanSd::of(values).sd,
+    })
+}
