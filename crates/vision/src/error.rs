@@ -1,6 +1,8 @@
-//! Why a detector could not be built: a parameter out of range, or a
-//! template that cannot be used. Per-frame failures are not errors: a
-//! detector that finds nothing returns `None`.
+//! Why a detector or visual odometry could not be built or fed: a parameter
+//! out of range, a template that cannot be used, a frame of the wrong size.
+//! Per-frame failures are not errors: a detector that finds nothing returns
+//! `None`, and a visual-odometry step that finds no motion says so in its
+//! result.
 
 use thiserror::Error;
 
@@ -13,6 +15,16 @@ pub enum VisionError {
         parameter: &'static str,
         value: f64,
         reason: &'static str,
+    },
+    /// A frame handed to visual odometry does not have the size it was
+    /// built for, or its view is malformed (`pixels_len != width * height`).
+    #[error("frame of {width_px} x {height_px} px ({pixels_len} bytes): expected {expected_width_px} x {expected_height_px} px")]
+    FrameSize {
+        width_px: u32,
+        height_px: u32,
+        pixels_len: usize,
+        expected_width_px: u32,
+        expected_height_px: u32,
     },
     /// A template given to the template matcher cannot be used.
     #[error("template of {width_px} x {height_px} px: {reason}")]

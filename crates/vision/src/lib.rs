@@ -1,8 +1,9 @@
 //! Finding the walker in camera frames: detectors that work inside a region
 //! of interest (ROI) and return a sub-pixel position, a size and a
-//! confidence, or nothing ([`Detector`]); and acquisition, which finds a
+//! confidence, or nothing ([`Detector`]); acquisition, which finds a
 //! walker that starts to move in front of a standing camera
-//! ([`Acquisition`]).
+//! ([`Acquisition`]); and monocular visual odometry, the camera's motion
+//! over the floor ([`VisualOdometry`]).
 //!
 //! | detector | finds | needs | failure cases |
 //! |---|---|---|---|
@@ -27,6 +28,18 @@
 //! threshold detector; [`Acquisition::from_user_pixel`] checks a start
 //! position given by a person instead.
 //!
+//! [`VisualOdometry`] (the paper's MVO) follows the camera over the floor
+//! from the frames alone: grid features ([`FeatureParams`]) with the walker
+//! masked out ([`ExclusionRegion`]), patch Lucas-Kanade over a pyramid, a
+//! 2-point RANSAC similarity ([`SimilarityRansac`]), least squares, a
+//! full-resolution refinement and the paper's scale check; frames are
+//! registered to keyframes, so a standing camera does not drift, and every
+//! step carries a [`MotionQuality`] and, when the floor gives nothing to
+//! hold on to, a [`MotionFailure`]. [`MotionEstimator`] is the pairwise
+//! building block for parallel offline use. On simulated concrete the drift
+//! is under 0.01 % of the camera path; a step costs about 0.65 ms
+//! (`tests/visual_odometry.rs`, `benches/visual_odometry.rs`).
+//!
 //! Every detector keeps its buffers between calls and allocates nothing
 //! per frame once warmed up; a ROI partly outside the image is clipped, one
 //! wholly outside (or a malformed image) gives `None`. Parameters are plain
@@ -42,16 +55,27 @@ mod background;
 mod blob;
 mod differencing;
 mod error;
+mod features;
+mod flow;
+mod pyramid;
+mod ransac;
 mod template;
 #[cfg(test)]
 mod testing;
 mod threshold;
 mod types;
+mod visual_odometry;
 
 pub use acquisition::{Acquisition, AcquisitionParams, AcquisitionResult};
 pub use background::{BackgroundParams, BackgroundSubtraction};
 pub use differencing::{DifferencingParams, FrameDifferencing};
 pub use error::VisionError;
+pub use features::{ExclusionRegion, FeatureParams};
+pub use ransac::{RansacFit, RansacParams, SimilarityRansac};
 pub use template::{TemplateMatcher, TemplateParams};
 pub use threshold::{ThresholdDetector, ThresholdMode, ThresholdParams};
 pub use types::{Detection, Detector, GrayView, Roi};
+pub use visual_odometry::{
+    estimate_motion, pixel_motion_to_pose, pose_to_pixel_motion, MotionEstimate, MotionEstimator,
+    MotionFailure, MotionQuality, VisualOdometry, VisualOdometryParams, VoStep,
+};

@@ -1,7 +1,7 @@
-//! Once warmed up, no detector allocates per frame: a counting global
-//! allocator (counting only this thread's allocations) watches them run on
-//! simulated frames. One test in this binary, so nothing else allocates on
-//! its thread meanwhile.
+//! Once warmed up, no detector and no visual odometry allocates per frame:
+//! a counting global allocator (counting only this thread's allocations)
+//! watches them run on simulated frames. Each test runs on its own thread,
+//! so nothing else allocates on it meanwhile.
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
@@ -9,7 +9,8 @@ use std::cell::Cell;
 use geometry::Vec2;
 use vision::{
     Acquisition, AcquisitionParams, AcquisitionResult, BackgroundParams, BackgroundSubtraction, Detector,
-    DifferencingParams, FrameDifferencing, GrayView, Roi, TemplateMatcher, TemplateParams, ThresholdDetector,
+    DifferencingParams, ExclusionRegion, FrameDifferencing, GrayView, MotionEstimator, Roi, TemplateMatcher,
+    TemplateParams, ThresholdDetector, VisualOdometry, VisualOdometryParams,
 };
 
 thread_local! {
@@ -98,4 +99,42 @@ fn detectors_do_not_allocate_per_frame() {
     }
     assert_eq!(allocations() - before, 0, "acquisition allocated");
     assert!(found > 30, "the full path ran: found in {found} frames");
+}
+
+#[test]
+fn visual_odometry_does_not_allocate_per_frame() {
+    let driving = frames(true);
+    let (warm_up, measured) = driving.split_at(10);
+    let mask = |walker: &Vec2| ExclusionRegion::Circle {
+        centre_px: *walker,
+        radius_px: 20.0,
+    };
+    let mut vo = VisualOdometry::new(VisualOdometryParams::default(), 512, 512).expect("params");
+    let mut estimator = MotionEstimator::new(VisualOdometryParams::default(), 512, 512).expect("params");
+    for (pixels, walker) in warm_up {
+        vo.process(&view(pixels), Some(&mask(walker)), None)
+            .expect("frame");
+        estimator
+            .set_reference(&view(pixels), Some(&mask(walker)))
+            .expect("frame");
+        estimator.estimate(&view(pixels), None, None).expect("frame");
+    }
+    let before = allocations();
+    let mut ok = 0;
+    for (k, (pixels, walker)) in measured.iter().enumerate() {
+        ok += usize::from(
+            vo.process(&view(pixels), Some(&mask(walker)), None)
+                .expect("frame")
+                .is_ok(),
+        );
+        // New references (keyframes) at every third frame, as a fast camera needs.
+        if k % 3 == 0 {
+            estimator
+                .set_reference(&view(pixels), Some(&mask(walker)))
+                .expect("frame");
+        }
+        estimator.estimate(&view(pixels), None, None).expect("frame");
+    }
+    assert_eq!(allocations() - before, 0, "visual odometry allocated");
+    assert_eq!(ok, measured.len(), "the full path ran");
 }
