@@ -4,6 +4,7 @@
 mod analyze;
 mod inspect;
 mod output;
+mod reconstruct;
 mod sim_frames;
 mod simulate;
 
@@ -27,6 +28,8 @@ struct Cli {
 enum Command {
     /// Run the closed loop in the simulator: track the walker, keep it in view.
     Simulate(simulate::Args),
+    /// Reconstruct the walker's trajectory on the ground from a recording (or footage).
+    Reconstruct(reconstruct::Args),
     /// Analyse trajectories: MSD and gamma, turn symmetry, statistics, plots.
     Analyze(analyze::Args),
     /// Describe recordings: frames, rate, channels, calibration, gaps, and what a cut-off file still holds.
@@ -72,6 +75,7 @@ fn main() -> ExitCode {
         Command::Simulate(args) => simulate::run(&args),
         Command::Inspect(args) => inspect::run(&args),
         Command::Analyze(args) => analyze::run(&args),
+        Command::Reconstruct(args) => reconstruct::run(&args),
         Command::Scenarios { show } => scenarios(show.as_deref()),
     };
     match result {

@@ -4,28 +4,11 @@
 
 use std::path::Path;
 
-use anyhow::{bail, Context};
+use anyhow::Context;
 
-/// Makes `dir` ready to receive a run's files.
+/// Makes `dir` ready to receive a run's files (`experiment::prepare_dir`).
 pub fn prepare_dir(dir: &Path, overwrite: bool) -> anyhow::Result<()> {
-    if dir.exists() {
-        if !dir.is_dir() {
-            bail!("{} exists and is not a folder", dir.display());
-        }
-        let occupied = std::fs::read_dir(dir)
-            .with_context(|| format!("cannot read {}", dir.display()))?
-            .next()
-            .is_some();
-        if occupied && !overwrite {
-            bail!(
-                "{} already holds files; choose another --out folder, or pass --overwrite to replace them",
-                dir.display()
-            );
-        }
-    } else {
-        std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
-    }
-    Ok(())
+    Ok(experiment::prepare_dir(dir, overwrite)?)
 }
 
 /// Writes an 8-bit grey image as PNG.

@@ -1,0 +1,375 @@
+//! The closed loop in the simulator, recorded: the world, the tracker and
+//! the recorder put together. Writes into an output folder
+//! `recording.mcap` (every frame, tick, decision and the truth: the run's
+//! data) and `log.csv` (one row per frame: what the tracker saw and did, and
+//! the truth), and returns the figures of `summary.json`.
+
+use std::io::Write;
+use std::path::Path;
+
+use geometry::Vec2;
+use serde::Serialize;
+use tracker::{RobotSetup, StepRecord, Tracker, TrackerParams};
+
+use crate::output::prepare_dir;
+use crate::ExperimentError;
+
+/// What `summary.json` holds.
+#[derive(Debug, Serialize)]
+pub struct Summary {
+    pub scenario: String,
+    pub seed: u64,
+    pub duration_s: f64,
+    pub frames: u64,
+    /// Frames where the true walker is outside the view or the tracker has no detection.
+    pub lost_frames: u64,
+    /// Frames before the walker was first acquired (only with --acquire; not counted as lost).
+    pub acquisition_frames: u64,
+    pub walker_path_m: f64,
+    pub robot_path_m: f64,
+    /// Largest distance of the true walker from the frame's centre, pixels.
+    pub max_offcentre_px: f64,
+    pub mean_step_us: f64,
+    pub max_step_us: f64,
+    /// Whether the robot's centre ever left the arena.
+    pub left_arena: bool,
+    pub frames_dropped: u64,
+}
+
+/// The tracker's parameters: defaults matched to the scenario's robot, then
+/// the config file's `[tracker]` table.
+pub fn tracker_params(
+    scenario: &sim::Scenario,
+    config: Option<&Path>,
+) -> Result<TrackerParams, ExperimentError> {
+    let mut params = TrackerParams {
+        limits: scenario.robot.limits,
+        latency_s: scenario.sensor.delay_s - 0.5 * scenario.sensor.exposure_s
+            + scenario.robot.command_latency_s,
+        ..TrackerParams::default()
+    };
+    if let Some(path) = config {
+        #[derive(serde::Deserialize)]
+        struct File {
+            tracker: Option<toml::Table>,
+        }
+        let text = std::fs::read_to_string(path).map_err(|source| ExperimentError::Io {
+            path: path.to_path_buf(),
+            action: "reading the configuration",
+            source,
+        })?;
+        let config_error = |message: String| ExperimentError::Config {
+            path: path.to_path_buf(),
+            message,
+        };
+        let file: File = toml::from_str(&text).map_err(|e| config_error(e.message().trim().to_string()))?;
+        if let Some(table) = file.tracker {
+            let mut merged = toml::Table::try_from(&params).map_err(|e| config_error(e.to_string()))?;
+            deep_merge(&mut merged, table);
+            params = toml::Value::Table(merged)
+                .try_into()
+                .map_err(|e: toml::de::Error| config_error(format!("[tracker]: {}", e.message().trim())))?;
+        }
+    }
+    params.validate()?;
+    Ok(params)
+}
+
+/// Overwrites `into`'s values with `over`'s, descending into tables whose
+/// keys all exist already (a table with a new key, such as `{ px = 40 }`
+/// over `{ fraction = 0.25 }`, replaces the old one: it is another variant).
+fn deep_merge(into: &mut toml::Table, over: toml::Table) {
+    for (key, value) in over {
+        match (into.get_mut(&key), value) {
+            (Some(toml::Value::Table(base)), toml::Value::Table(table))
+                if table.keys().all(|k| base.contains_key(k)) =>
+            {
+                deep_merge(base, table)
+            }
+            (_, value) => {
+                into.insert(key, value);
+            }
+        }
+    }
+}
+
+pub const LOG_HEADER: &str =
+    "frame,t,mode,detection_u,detection_v,zone,odometry_x,odometry_y,odometry_theta,command_right,command_left,true_u,true_v,detection_area_px,confidence";
+
+/// How the tracker finds the walker at the start.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Start {
+    /// At the centre of the first frame, where the camera was put down.
+    Centre,
+    /// At a pixel the user points at.
+    Pixel(Vec2),
+    /// By frame differencing, once the walker moves.
+    Acquire,
+}
+
+/// Runs one closed-loop simulation; with `out`, writes `log.csv` there.
+pub fn simulate(
+    scenario: &sim::Scenario,
+    params: &TrackerParams,
+    start: Start,
+    out: Option<&Path>,
+    overwrite: bool,
+    progress: bool,
+) -> Result<Summary, ExperimentError> {
+    let mut world = sim::Simulator::new(scenario)?;
+    let camera = *world.camera_model();
+    let setup = RobotSetup {
+        camera,
+        drive: scenario.robot.drive,
+        mount: scenario.robot.mount,
+        counter_bits: scenario.robot.physics.counter_bits,
+        start_pose: world.robot_pose(),
+    };
+    let mut tracker = Tracker::new(params, setup)?;
+    match start {
+        Start::Centre => tracker.set_start_pixel(tracker.zones().centre()),
+        Start::Pixel(pixel) => {
+            if !camera.contains(pixel) {
+                return Err(ExperimentError::StartPixel {
+                    u: pixel.x,
+                    v: pixel.y,
+                    width_px: camera.width_px,
+                    height_px: camera.height_px,
+                });
+            }
+            tracker.set_start_pixel(pixel);
+        }
+        Start::Acquire => {}
+    }
+    let mut recorder = None;
+    let mut log = match out {
+        Some(dir) => {
+            prepare_dir(dir, overwrite)?;
+            let path = dir.join(RECORDING_FILE);
+            let metadata = run_metadata(scenario, params, &setup)?;
+            let options = recording::WriterOptions {
+                overwrite,
+                ..Default::default()
+            };
+            recorder = Some(recording::RecordingWriter::create(&path, &metadata, options)?);
+            let path = dir.join("log.csv");
+            let io = |source| ExperimentError::Io {
+                path: path.clone(),
+                action: "writing the log",
+                source,
+            };
+            let mut file = std::io::BufWriter::new(std::fs::File::create(&path).map_err(io)?);
+            writeln!(file, "{LOG_HEADER}").map_err(io)?;
+            Some(file)
+        }
+        None => None,
+    };
+    let total_frames = (scenario.duration_s * scenario.fps).ceil() as u64;
+    let bar = progress.then(|| {
+        let bar = indicatif::ProgressBar::new(total_frames);
+        bar.set_style(
+            indicatif::ProgressStyle::with_template(
+                "{elapsed_precise} [{bar:40}] {pos}/{len} frames ({per_sec}, {eta})",
+            )
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        );
+        bar
+    });
+    let mut stats = Stats::default();
+    let mut log_error = None;
+    let mut record_error = None;
+    tracker::run(&mut world, &mut tracker, |observation, world| {
+        let record = observation.record;
+        let truth = world.last_truth().copied();
+        if let Some(writer) = &mut recorder {
+            if let Err(e) = record_step(writer, observation, truth.as_ref()) {
+                record_error = Some(e);
+                return false;
+            }
+        }
+        let Some(truth) = truth else {
+            return true;
+        };
+        stats.add(record, &truth, &camera, &params.arena, observation.step_us);
+        if let Some(file) = &mut log {
+            if let Err(e) = write_row(file, record, &truth.walker_px) {
+                log_error = Some(e);
+                return false;
+            }
+        }
+        if let Some(bar) = &bar {
+            bar.inc(1);
+        }
+        true
+    })?;
+    if let Some(bar) = bar {
+        bar.finish_and_clear();
+    }
+    let log_io = |source| ExperimentError::Io {
+        path: out.map(|d| d.join("log.csv")).unwrap_or_default(),
+        action: "writing the log",
+        source,
+    };
+    if let Some(e) = record_error {
+        return Err(e.into());
+    }
+    if let Some(e) = log_error {
+        return Err(log_io(e));
+    }
+    if let Some(writer) = recorder {
+        writer.finish()?;
+    }
+    if let Some(mut file) = log {
+        file.flush().map_err(log_io)?;
+    }
+    Ok(Summary {
+        scenario: scenario.name.clone(),
+        seed: scenario.seed,
+        duration_s: scenario.duration_s,
+        frames: stats.frames,
+        lost_frames: stats.lost_frames,
+        acquisition_frames: stats.acquisition_frames,
+        walker_path_m: stats.walker_path_m,
+        robot_path_m: stats.robot_path_m,
+        max_offcentre_px: stats.max_offcentre_px,
+        mean_step_us: stats.step_us_sum / stats.frames.max(1) as f64,
+        max_step_us: stats.max_step_us,
+        left_arena: stats.left_arena,
+        frames_dropped: world.frames_dropped(),
+    })
+}
+
+/// The recording's name in an output folder.
+pub const RECORDING_FILE: &str = "recording.mcap";
+
+/// What a recording needs to be processed alone.
+fn run_metadata(
+    scenario: &sim::Scenario,
+    params: &TrackerParams,
+    setup: &RobotSetup,
+) -> Result<recording::RunMetadata, ExperimentError> {
+    Ok(recording::RunMetadata {
+        format_version: recording::FORMAT_VERSION,
+        software_version: env!("CARGO_PKG_VERSION").to_string(),
+        source: "simulator".to_string(),
+        seed: Some(scenario.seed),
+        calibration: recording::Calibration::new(
+            setup.camera,
+            setup.mount,
+            setup.drive,
+            setup.counter_bits,
+            scenario.fps,
+        ),
+        scenario_toml: scenario.to_toml(),
+        tracker_config_json: serde_json::to_string(params).unwrap_or_default(),
+        start_pose: Some(setup.start_pose.into()),
+    })
+}
+
+/// One frame of the loop into the recording: pixels, ticks, decision,
+/// command and, in simulation, the truth.
+fn record_step(
+    writer: &mut recording::RecordingWriter,
+    observation: &tracker::Observation<'_>,
+    truth: Option<&sim::FrameTruth>,
+) -> Result<(), recording::RecordingError> {
+    let record = observation.record;
+    writer.write_frame(observation.frame)?;
+    writer.write_encoders(observation.encoders)?;
+    writer.write_tracker(&recording::TrackerState::from(record))?;
+    writer.write_command(recording::CommandRecord::new(record.now_s, record.command))?;
+    if let Some(truth) = truth {
+        writer.write_truth(&recording::TruthRecord {
+            frame: truth.frame,
+            time_s: truth.time_s,
+            walker: recording::PoseRecord {
+                x: truth.walker.position.x,
+                y: truth.walker.position.y,
+                theta: truth.walker.heading_rad,
+            },
+            walker_moving: truth.walker.moving,
+            robot: truth.robot.into(),
+            camera: truth.camera.into(),
+            walker_u_px: truth.walker_px.x,
+            walker_v_px: truth.walker_px.y,
+        })?;
+    }
+    Ok(())
+}
+
+#[derive(Default)]
+struct Stats {
+    frames: u64,
+    lost_frames: u64,
+    acquisition_frames: u64,
+    acquired: bool,
+    walker_path_m: f64,
+    robot_path_m: f64,
+    last: Option<(Vec2, Vec2)>,
+    max_offcentre_px: f64,
+    step_us_sum: f64,
+    max_step_us: f64,
+    left_arena: bool,
+}
+
+impl Stats {
+    fn add(
+        &mut self,
+        record: &StepRecord,
+        truth: &sim::FrameTruth,
+        camera: &geometry::CameraModel,
+        arena: &tracker::arena::ArenaParams,
+        step_us: f64,
+    ) {
+        self.frames += 1;
+        self.acquired |= record.detection.is_some();
+        let in_view = camera.contains(truth.walker_px);
+        if !self.acquired && in_view {
+            self.acquisition_frames += 1;
+        } else if !in_view || record.detection.is_none() {
+            self.lost_frames += 1;
+        }
+        let (walker, robot) = (truth.walker.position, truth.robot.translation());
+        if let Some((last_walker, last_robot)) = self.last {
+            self.walker_path_m += walker.distance(last_walker);
+            self.robot_path_m += robot.distance(last_robot);
+        }
+        self.last = Some((walker, robot));
+        let centre = Vec2::new(camera.principal_u_px, camera.principal_v_px);
+        self.max_offcentre_px = self.max_offcentre_px.max(truth.walker_px.distance(centre));
+        self.step_us_sum += step_us;
+        self.max_step_us = self.max_step_us.max(step_us);
+        self.left_arena |= !arena.contains(robot);
+    }
+}
+
+fn write_row(file: &mut impl Write, r: &StepRecord, truth_px: &Vec2) -> std::io::Result<()> {
+    let (du, dv, area, confidence) = match r.detection {
+        Some(d) => (
+            format!("{:.3}", d.position_px.x),
+            format!("{:.3}", d.position_px.y),
+            format!("{:.1}", d.area_px),
+            format!("{:.3}", d.confidence),
+        ),
+        None => Default::default(),
+    };
+    let zone = r.zone.map_or(String::new(), |z| z.number().to_string());
+    let mode = match r.mode {
+        tracker::Mode::Acquiring => "acquiring",
+        tracker::Mode::Tracking => "tracking",
+        tracker::Mode::Lost => "lost",
+    };
+    writeln!(
+        file,
+        "{},{:.6},{mode},{du},{dv},{zone},{:.6},{:.6},{:.6},{:.5},{:.5},{:.3},{:.3},{area},{confidence}",
+        r.frame,
+        r.frame_time_s,
+        r.odometry.x,
+        r.odometry.y,
+        r.odometry.theta,
+        r.command.right_m_s,
+        r.command.left_m_s,
+        truth_px.x,
+        truth_px.y
+    )
+}

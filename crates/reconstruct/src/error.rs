@@ -1,0 +1,48 @@
+//! What can stop a reconstruction, said so the user knows what to fix.
+
+use std::path::PathBuf;
+
+use thiserror::Error;
+
+#[derive(Debug, Error)]
+pub enum ReconstructError {
+    #[error(transparent)]
+    Recording(#[from] recording::RecordingError),
+    #[error("{path}: the recording holds no frames; there is nothing to reconstruct")]
+    NoFrames { path: PathBuf },
+    #[error(
+        "{path}: frame at position {position} is {width_px}x{height_px} pixels, the recording's camera is \
+         {want_width_px}x{want_height_px}"
+    )]
+    FrameSize {
+        path: PathBuf,
+        position: usize,
+        width_px: u32,
+        height_px: u32,
+        want_width_px: u32,
+        want_height_px: u32,
+    },
+    #[error("{path}: the camera trajectory `{camera}` needs {needs}, which this recording lacks")]
+    MissingData {
+        path: PathBuf,
+        camera: &'static str,
+        needs: &'static str,
+    },
+    #[error("{path}:{line}: {message}")]
+    Corrections {
+        path: PathBuf,
+        line: usize,
+        message: String,
+    },
+    #[error("invalid parameter {name}: {message}")]
+    InvalidParameter { name: &'static str, message: String },
+    #[error("vision: {0}")]
+    Vision(#[from] vision::VisionError),
+    #[error("{path}: {action}: {source}")]
+    Io {
+        path: PathBuf,
+        action: &'static str,
+        #[source]
+        source: std::io::Error,
+    },
+}

@@ -1,0 +1,34 @@
+//! The offline reconstruction (paper §III.C-D): from a recording, the
+//! walker's trajectory on the ground, as precise as the pixels allow.
+//!
+//! - `detect`: the walker in every frame, with a confidence; doubtful frames
+//!   flagged, never filled in.
+//! - `wheel_odometry`: the camera trajectory from the encoder ticks (RO).
+//! - visual odometry (MVO) is `vision::VisualOdometry`, run per segment in
+//!   `pipeline`.
+//! - `fusion`: both combined step by step, MVO where the floor has features,
+//!   RO where it has not.
+//! - `corrections`: a person's corrections applied on top.
+//! - `pipeline`: the passes (parallel over segments of frames), composition
+//!   on the ground with the first position as origin (DESIGN.md §4), and
+//!   the judgement of doubtful frames.
+//! - `metrics`: errors against the simulator's truth; `output`: the files.
+
+pub mod corrections;
+pub mod detect;
+mod error;
+pub mod fusion;
+pub mod metrics;
+pub mod output;
+pub mod pipeline;
+pub mod wheel_odometry;
+
+pub use corrections::{Correction, Corrections};
+pub use detect::DetectionParams;
+pub use error::ReconstructError;
+pub use fusion::{FusedPose, FusionParams, StepSource};
+pub use metrics::{CameraErrors, WalkerErrors};
+pub use pipeline::{
+    reconstruct, reconstruct_file, walker_on_ground, CameraSource, FrameResult, ReconstructParams,
+    Reconstruction, Summary, WalkerFlag,
+};

@@ -1,0 +1,158 @@
+//! The reconstruction's files: `trajectory.csv`, `trajectory.json` (yupi's
+//! JSON), `camera.csv` and `reconstruction.json`.
+//!
+//! `trajectory.csv` and `trajectory.json` hold only the frames with a
+//! position (detected, doubtful or corrected); missing and absent frames are
+//! never filled in, they are listed in `reconstruction.json` and appear in
+//! `camera.csv`, which has every frame.
+
+use std::io::Write;
+use std::path::Path;
+
+use serde::Serialize;
+
+use crate::pipeline::{Reconstruction, WalkerFlag};
+use crate::ReconstructError;
+
+pub const TRAJECTORY_CSV: &str = "trajectory.csv";
+pub const TRAJECTORY_JSON: &str = "trajectory.json";
+pub const CAMERA_CSV: &str = "camera.csv";
+pub const SUMMARY_JSON: &str = "reconstruction.json";
+
+fn flag_name(flag: WalkerFlag) -> &'static str {
+    match flag {
+        WalkerFlag::Detected => "detected",
+        WalkerFlag::Doubtful => "doubtful",
+        WalkerFlag::Corrected => "corrected",
+        WalkerFlag::Missing => "missing",
+        WalkerFlag::Absent => "absent",
+    }
+}
+
+fn write_file(dir: &Path, name: &str, text: &str) -> Result<(), ReconstructError> {
+    let path = dir.join(name);
+    let mut file = std::fs::File::create(&path).map_err(|source| ReconstructError::Io {
+        path: path.clone(),
+        action: "creating",
+        source,
+    })?;
+    file.write_all(text.as_bytes())
+        .and_then(|()| file.flush())
+        .map_err(|source| ReconstructError::Io {
+            path,
+            action: "writing",
+            source,
+        })
+}
+
+/// `t,x,y` (s, m), then the frame index, the flag, the detection's
+/// confidence, the walker's pixel, and the fused camera step's source.
+pub fn trajectory_csv(reconstruction: &Reconstruction) -> String {
+    let mut text = String::from("t,x,y,frame,flag,confidence,u_px,v_px,camera_step\n");
+    for r in &reconstruction.frames {
+        let (Some(p), Some(px)) = (r.walker_m, r.walker_px) else {
+            continue;
+        };
+        let source = serde_json::to_value(r.camera_fused.source)
+            .ok()
+            .and_then(|v| v.as_str().map(str::to_string))
+            .unwrap_or_default();
+        text += &format!(
+            "{:.6},{:.7},{:.7},{},{},{:.3},{:.3},{:.3},{source}\n",
+            r.time_s,
+            p.x,
+            p.y,
+            r.frame,
+            flag_name(r.flag),
+            r.confidence,
+            px.x,
+            px.y
+        );
+    }
+    text
+}
+
+#[derive(Serialize)]
+struct YupiDiffEst {
+    method: u32,
+    window_type: u32,
+    accuracy: u32,
+}
+
+#[derive(Serialize)]
+struct YupiTrajectory {
+    axes: [Vec<f64>; 2],
+    id: String,
+    diff_est: YupiDiffEst,
+    t: Vec<f64>,
+}
+
+/// yupi's JSON (`yupi.core.JSONSerializer`): `axes`, `id`, `diff_est`, `t`.
+pub fn trajectory_json(reconstruction: &Reconstruction, id: &str) -> String {
+    let mut trajectory = YupiTrajectory {
+        axes: [Vec::new(), Vec::new()],
+        id: id.to_string(),
+        // yupi's defaults: linear-diff method, forward window, accuracy 1.
+        diff_est: YupiDiffEst {
+            method: 1,
+            window_type: 1,
+            accuracy: 1,
+        },
+        t: Vec::new(),
+    };
+    for r in &reconstruction.frames {
+        if let Some(p) = r.walker_m {
+            trajectory.axes[0].push(p.x);
+            trajectory.axes[1].push(p.y);
+            trajectory.t.push(r.time_s);
+        }
+    }
+    serde_json::to_string(&trajectory).unwrap_or_default()
+}
+
+/// Every frame: time, index, the three camera trajectories (relative to the
+/// first frame's camera), whether MVO held, the fused step's source and σ.
+pub fn camera_csv(reconstruction: &Reconstruction) -> String {
+    let mut text = String::from(
+        "t,frame,ro_x,ro_y,ro_theta,mvo_x,mvo_y,mvo_theta,mvo_ok,mvo_inliers,fused_x,fused_y,fused_theta,fused_step,fused_step_sigma_m\n",
+    );
+    for r in &reconstruction.frames {
+        let ro = r
+            .camera_ro
+            .map(|p| format!("{:.7},{:.7},{:.7}", p.x, p.y, p.theta))
+            .unwrap_or_else(|| ",,".to_string());
+        let (m, f) = (r.camera_mvo, r.camera_fused.pose);
+        let source = serde_json::to_value(r.camera_fused.source)
+            .ok()
+            .and_then(|v| v.as_str().map(str::to_string))
+            .unwrap_or_default();
+        let sigma = if r.camera_fused.step_sigma_m.is_finite() {
+            format!("{:.3e}", r.camera_fused.step_sigma_m)
+        } else {
+            String::new()
+        };
+        text += &format!(
+            "{:.6},{},{ro},{:.7},{:.7},{:.7},{},{},{:.7},{:.7},{:.7},{source},{sigma}\n",
+            r.time_s,
+            r.frame,
+            m.x,
+            m.y,
+            m.theta,
+            u8::from(r.mvo_ok),
+            r.mvo_quality.inliers,
+            f.x,
+            f.y,
+            f.theta
+        );
+    }
+    text
+}
+
+/// Writes the four files into `dir` (which must exist).
+pub fn write_all(reconstruction: &Reconstruction, dir: &Path, id: &str) -> Result<(), ReconstructError> {
+    write_file(dir, TRAJECTORY_CSV, &trajectory_csv(reconstruction))?;
+    write_file(dir, TRAJECTORY_JSON, &trajectory_json(reconstruction, id))?;
+    write_file(dir, CAMERA_CSV, &camera_csv(reconstruction))?;
+    let summary = serde_json::to_string_pretty(&reconstruction.summary).unwrap_or_default();
+    write_file(dir, SUMMARY_JSON, &format!("{summary}\n"))
+}

@@ -1,0 +1,551 @@
+//! The offline pipeline over a recording: one parallel pass over the frames
+//! (visual odometry, detection), then the sequential, cheap parts (wheel
+//! odometry, fusion, corrections, composition, judgement, comparison with
+//! the truth).
+//!
+//! Parallelism: the frames are cut into one contiguous segment per thread,
+//! consecutive segments sharing one frame. Each segment runs its own
+//! `VisualOdometry` from its first frame and its own detector; the segments'
+//! camera paths are then chained through the shared frames. Segments cost
+//! one keyframe each where they meet, nothing in accuracy (keyframes change
+//! hundreds of times a run anyway). Everything else is a few operations per
+//! frame.
+
+use std::path::Path;
+
+use geometry::{CameraModel, Pose2, Similarity2, Vec2};
+use rayon::prelude::*;
+use recording::{Recording, TruthRecord};
+use robot::EncoderReading;
+use serde::{Deserialize, Serialize};
+use vision::{
+    pixel_motion_to_pose, Detection, ExclusionRegion, GrayView, MotionQuality, VisualOdometry,
+    VisualOdometryParams,
+};
+
+use crate::corrections::{Correction, Corrections};
+use crate::detect::{DetectionParams, WalkerDetector};
+use crate::fusion::{fuse, FusedPose, FusionParams, VisualStep};
+use crate::metrics::{camera_errors, path_length, walker_errors, CameraErrors, WalkerErrors};
+use crate::wheel_odometry::{camera_poses, RobotTrack};
+use crate::ReconstructError;
+
+/// Which camera trajectory puts the walker on the ground.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum CameraSource {
+    /// Robot odometry: the encoder ticks.
+    Ro,
+    /// Monocular visual odometry: the frames alone.
+    Mvo,
+    /// Both, fused step by step.
+    Fused,
+}
+
+impl CameraSource {
+    pub fn name(self) -> &'static str {
+        match self {
+            CameraSource::Ro => "ro",
+            CameraSource::Mvo => "mvo",
+            CameraSource::Fused => "fused",
+        }
+    }
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ReconstructParams {
+    pub camera: CameraSource,
+    pub vo: VisualOdometryParams,
+    pub detection: DetectionParams,
+    pub fusion: FusionParams,
+    /// Worker threads; 0 uses every core.
+    pub threads: usize,
+}
+
+impl Default for ReconstructParams {
+    fn default() -> Self {
+        Self {
+            camera: CameraSource::Fused,
+            vo: VisualOdometryParams::default(),
+            detection: DetectionParams::default(),
+            fusion: FusionParams::default(),
+            threads: 0,
+        }
+    }
+}
+
+/// What the walker's position in a frame rests on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum WalkerFlag {
+    Detected,
+    /// Detected, but something about it is unusual: look at this frame.
+    Doubtful,
+    /// Placed by the corrections file.
+    Corrected,
+    /// Not found: no position (never filled in).
+    Missing,
+    /// Declared not visible by the corrections file.
+    Absent,
+}
+
+/// Everything reconstructed for one frame.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FrameResult {
+    pub position: usize,
+    /// The source's frame index.
+    pub frame: u64,
+    /// Mid-exposure time from the first frame's, seconds.
+    pub time_s: f64,
+    pub flag: WalkerFlag,
+    /// Why the frame is doubtful or missing.
+    pub reason: Option<&'static str>,
+    /// The walker's pixel (detected or corrected).
+    pub walker_px: Option<Vec2>,
+    pub confidence: f64,
+    /// The walker on the ground: origin at its first position, axes of the
+    /// first frame (x along its columns, y against its rows), metres.
+    pub walker_m: Option<Vec2>,
+    /// Camera poses relative to the first frame's camera.
+    pub camera_ro: Option<Pose2>,
+    pub camera_mvo: Pose2,
+    pub mvo_ok: bool,
+    pub mvo_quality: MotionQuality,
+    pub camera_fused: FusedPose,
+    /// The truth, in the same frame as the reconstruction, when recorded.
+    pub truth_walker_m: Option<Vec2>,
+    pub truth_camera: Option<Pose2>,
+}
+
+/// The reconstruction's figures (`reconstruction.json`).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Summary {
+    pub frames: usize,
+    pub detected_frames: usize,
+    pub doubtful_frames: usize,
+    pub corrected_frames: usize,
+    pub missing_frames: usize,
+    pub absent_frames: usize,
+    /// Frame indices a person should look at: doubtful and missing.
+    pub doubtful: Vec<u64>,
+    pub missing: Vec<u64>,
+    pub camera: CameraSource,
+    pub walker_path_m: f64,
+    pub camera_path_m: f64,
+    /// Frames whose visual registration failed.
+    pub mvo_failed_frames: usize,
+    /// Frames whose fused step rests on RO alone.
+    pub fused_ro_only_frames: usize,
+    /// Against the truth, when the recording has it.
+    pub walker: Option<WalkerErrors>,
+    pub camera_ro: Option<CameraErrors>,
+    pub camera_mvo: Option<CameraErrors>,
+    pub camera_fused: Option<CameraErrors>,
+}
+
+/// A reconstructed run.
+#[derive(Debug, Clone)]
+pub struct Reconstruction {
+    pub frames: Vec<FrameResult>,
+    pub summary: Summary,
+    pub camera_model: CameraModel,
+}
+
+/// Per frame, what the parallel pass measures.
+struct Measured {
+    frame: u64,
+    mid_time_s: f64,
+    encoders: Vec<EncoderReading>,
+    truth: Option<TruthRecord>,
+    /// Camera pose in the segment's first frame's pixels.
+    vo_pose_px: Similarity2,
+    vo_ok: bool,
+    vo_quality: MotionQuality,
+    detection: Option<(Detection, bool)>,
+}
+
+/// Reconstructs `recording`. `progress` is called with the number of frames
+/// just finished, from any thread.
+pub fn reconstruct(
+    recording: &Recording,
+    params: &ReconstructParams,
+    corrections: &Corrections,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<Reconstruction, ReconstructError> {
+    params.detection.validate()?;
+    params.vo.validate()?;
+    let path = recording.path();
+    let frames = recording.frame_count();
+    if frames == 0 {
+        return Err(ReconstructError::NoFrames {
+            path: path.to_path_buf(),
+        });
+    }
+    let calibration = recording.calibration();
+    let camera_model = calibration.camera();
+    let threads = match params.threads {
+        0 => rayon::current_num_threads(),
+        n => n,
+    };
+    let segments = segments(frames, threads);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| ReconstructError::InvalidParameter {
+            name: "threads",
+            message: e.to_string(),
+        })?;
+    let measured: Vec<Vec<Measured>> = pool.install(|| {
+        segments
+            .par_iter()
+            .map(|&(first, last)| measure_segment(recording, params, first, last, progress))
+            .collect::<Result<_, _>>()
+    })?;
+    let measured = stitch(measured);
+
+    let frame_indices: Vec<u64> = measured.iter().map(|m| m.frame).collect();
+    corrections.check(&frame_indices, camera_model.width_px, camera_model.height_px)?;
+
+    let times: Vec<f64> = measured.iter().map(|m| m.mid_time_s).collect();
+    let readings: Vec<EncoderReading> = measured.iter().flat_map(|m| m.encoders.iter().copied()).collect();
+    let ro = if readings.is_empty() || calibration.wheel_radius_m <= 0.0 {
+        None
+    } else {
+        let track = RobotTrack::integrate(&readings, calibration.drive(), calibration.counter_bits);
+        camera_poses(&track, &times, calibration.mount())
+    };
+    if ro.is_none() && params.camera == CameraSource::Ro {
+        return Err(ReconstructError::MissingData {
+            path: path.to_path_buf(),
+            camera: "ro",
+            needs: "encoder readings and the wheels' calibration",
+        });
+    }
+    let mvo_poses: Vec<Pose2> = measured
+        .iter()
+        .map(|m| pixel_motion_to_pose(&camera_model, &m.vo_pose_px))
+        .collect();
+    let visual_steps: Vec<Option<VisualStep>> = (0..measured.len())
+        .map(|k| {
+            let ok = k > 0 && measured[k].vo_ok && measured[k - 1].vo_ok;
+            ok.then(|| VisualStep {
+                step: mvo_poses[k - 1].between(&mvo_poses[k]),
+                sigma_position_m: measured[k].vo_quality.sigma_position_px * camera_model.m_per_px,
+                sigma_angle_rad: measured[k].vo_quality.sigma_angle_rad,
+            })
+        })
+        .collect();
+    let fused = fuse(
+        ro.as_deref(),
+        &visual_steps,
+        camera_model.m_per_px,
+        &params.fusion,
+    );
+
+    let t0 = times[0];
+    let mut results: Vec<FrameResult> = measured
+        .iter()
+        .enumerate()
+        .map(|(position, m)| {
+            let (walker_px, confidence, flag, reason) =
+                match (corrections.by_frame.get(&m.frame), &m.detection) {
+                    (Some(Correction::At(p)), _) => (Some(*p), 1.0, WalkerFlag::Corrected, None),
+                    (Some(Correction::Absent), _) => (None, 0.0, WalkerFlag::Absent, None),
+                    (None, Some((d, doubtful))) => {
+                        let flag = if *doubtful {
+                            WalkerFlag::Doubtful
+                        } else {
+                            WalkerFlag::Detected
+                        };
+                        let reason = doubtful.then_some("low confidence or unusual size");
+                        (Some(d.position_px), d.confidence, flag, reason)
+                    }
+                    (None, None) => (None, 0.0, WalkerFlag::Missing, Some("no walker found")),
+                };
+            FrameResult {
+                position,
+                frame: m.frame,
+                time_s: m.mid_time_s - t0,
+                flag,
+                reason,
+                walker_px,
+                confidence,
+                walker_m: None,
+                camera_ro: ro.as_ref().map(|ro| ro[position]),
+                camera_mvo: mvo_poses[position],
+                mvo_ok: m.vo_ok,
+                mvo_quality: m.vo_quality,
+                camera_fused: fused[position],
+                truth_walker_m: None,
+                truth_camera: None,
+            }
+        })
+        .collect();
+    compose(&mut results, params.camera, &camera_model);
+    judge_speed(&mut results, params.detection.max_speed_m_s);
+    add_truth(&mut results, &measured);
+
+    let summary = summarise(&results, params.camera);
+    Ok(Reconstruction {
+        frames: results,
+        summary,
+        camera_model,
+    })
+}
+
+/// Contiguous segments `(first, last)` (inclusive, sharing their ends), at
+/// least 60 frames each so a segment's first keyframe is worth making.
+fn segments(frames: usize, threads: usize) -> Vec<(usize, usize)> {
+    let count = threads.clamp(1, (frames / 60).max(1));
+    let last = frames - 1;
+    (0..count)
+        .map(|i| (i * last / count, ((i + 1) * last / count).max(i * last / count)))
+        .collect()
+}
+
+/// Runs visual odometry and detection over frames `first..=last`.
+fn measure_segment(
+    recording: &Recording,
+    params: &ReconstructParams,
+    first: usize,
+    last: usize,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<Vec<Measured>, ReconstructError> {
+    let calibration = recording.calibration();
+    let (width, height) = (calibration.width_px, calibration.height_px);
+    let mut vo = VisualOdometry::new(params.vo.clone(), width, height)?;
+    let mut detector = WalkerDetector::new(params.detection.clone())?;
+    let mut reader = recording.reader()?;
+    let mut out = Vec::with_capacity(last - first + 1);
+    let mut previous_walker: Option<Vec2> = None;
+    for position in first..=last {
+        let recorded = reader.frame(position)?;
+        let frame = &recorded.frame;
+        if (frame.width_px, frame.height_px) != (width, height) {
+            return Err(ReconstructError::FrameSize {
+                path: recording.path().to_path_buf(),
+                position,
+                width_px: frame.width_px,
+                height_px: frame.height_px,
+                want_width_px: width,
+                want_height_px: height,
+            });
+        }
+        let view =
+            GrayView::new(width, height, &frame.pixels).ok_or_else(|| ReconstructError::FrameSize {
+                path: recording.path().to_path_buf(),
+                position,
+                width_px: width,
+                height_px: height,
+                want_width_px: width,
+                want_height_px: height,
+            })?;
+        let realtime = recorded
+            .tracker
+            .as_ref()
+            .and_then(|t| t.detection)
+            .map(|d| Vec2::new(d.u_px, d.v_px));
+        let mask_centre = realtime.or(previous_walker);
+        let mask = mask_centre.map(|centre_px| ExclusionRegion::Circle {
+            centre_px,
+            radius_px: params.detection.mask_radius_px,
+        });
+        let step = vo.process(&view, mask.as_ref(), None)?;
+        // A ground-fixed point seen at p in the previous frame is at
+        // M⁻¹(p) now (M maps this frame's pixels to the previous frame's).
+        let carried = previous_walker.map(|p| step.from_previous.inverse().apply(p));
+        let detection = detector.detect(&view, realtime.or(carried));
+        previous_walker = detection.as_ref().map(|(d, _)| d.position_px).or(carried);
+        out.push(Measured {
+            frame: frame.index,
+            mid_time_s: frame.mid_exposure_s(),
+            encoders: recorded.encoders,
+            truth: recorded.truth,
+            vo_pose_px: step.pose_px,
+            vo_ok: step.is_ok(),
+            vo_quality: step.quality,
+            detection,
+        });
+        progress(if position == first && first > 0 { 0 } else { 1 });
+    }
+    Ok(out)
+}
+
+/// Chains the segments' visual poses through their shared frames and drops
+/// the duplicates.
+fn stitch(segments: Vec<Vec<Measured>>) -> Vec<Measured> {
+    let mut all: Vec<Measured> = Vec::new();
+    for mut segment in segments {
+        if let Some(shared) = all.last() {
+            let link = shared.vo_pose_px;
+            for m in &mut segment {
+                m.vo_pose_px = link.compose(&m.vo_pose_px);
+            }
+            // The shared frame: keep the earlier segment's measurement, but
+            // its visual odometry is fine in both.
+            segment.remove(0);
+        }
+        all.extend(segment);
+    }
+    all
+}
+
+/// The walker on the ground from its pixels and the camera poses (relative
+/// to the first frame's camera): `ground_k = camera_k ∘ local(pixel_k)`,
+/// then shifted so the first position is the origin. Frames without a
+/// pixel stay `None`. The axes are the first camera's: x along its image
+/// columns, y against its rows (DESIGN.md §4, yupi's convention).
+pub fn walker_on_ground(camera: &CameraModel, poses: &[Pose2], pixels: &[Option<Vec2>]) -> Vec<Option<Vec2>> {
+    let mut origin: Option<Vec2> = None;
+    poses
+        .iter()
+        .zip(pixels)
+        .map(|(pose, pixel)| {
+            let ground = camera.pixel_to_ground(pose, (*pixel)?);
+            Some(ground - *origin.get_or_insert(ground))
+        })
+        .collect()
+}
+
+/// Puts each positioned walker on the ground with the chosen camera.
+fn compose(results: &mut [FrameResult], source: CameraSource, camera: &CameraModel) {
+    let poses: Vec<Pose2> = results.iter().map(|r| chosen_camera(r, source)).collect();
+    let pixels: Vec<Option<Vec2>> = results.iter().map(|r| r.walker_px).collect();
+    for (r, walker) in results.iter_mut().zip(walker_on_ground(camera, &poses, &pixels)) {
+        r.walker_m = walker;
+    }
+}
+
+fn chosen_camera(r: &FrameResult, source: CameraSource) -> Pose2 {
+    match source {
+        CameraSource::Ro => r.camera_ro.unwrap_or(r.camera_fused.pose),
+        CameraSource::Mvo => r.camera_mvo,
+        CameraSource::Fused => r.camera_fused.pose,
+    }
+}
+
+/// Flags a detected walker that would have moved faster than is plausible
+/// since the last trusted position.
+fn judge_speed(results: &mut [FrameResult], max_speed_m_s: f64) {
+    // Pixel noise and the time between frames: a tolerance of 2 mm.
+    const TOLERANCE_M: f64 = 0.002;
+    let mut last: Option<(f64, Vec2)> = None;
+    for r in results.iter_mut() {
+        let Some(p) = r.walker_m else { continue };
+        if let Some((t, q)) = last {
+            let allowed = max_speed_m_s * (r.time_s - t) + TOLERANCE_M;
+            if r.flag == WalkerFlag::Detected && p.distance(q) > allowed {
+                r.flag = WalkerFlag::Doubtful;
+                r.reason = Some("jumped faster than a walker moves");
+                continue;
+            }
+        }
+        if matches!(r.flag, WalkerFlag::Detected | WalkerFlag::Corrected) {
+            last = Some((r.time_s, p));
+        }
+    }
+}
+
+/// The truth in the reconstruction's frame: relative to the first frame's
+/// true camera, the walker's origin at its true position in the first
+/// positioned frame.
+fn add_truth(results: &mut [FrameResult], measured: &[Measured]) {
+    let Some(first_camera) = measured
+        .first()
+        .and_then(|m| m.truth)
+        .map(|t| Pose2::from(t.camera))
+    else {
+        return;
+    };
+    let inverse = first_camera.inverse();
+    let origin_position = results.iter().position(|r| r.walker_m.is_some());
+    let origin = origin_position
+        .and_then(|p| measured[p].truth)
+        .map(|t| inverse.transform_point(Vec2::new(t.walker.x, t.walker.y)));
+    for (r, m) in results.iter_mut().zip(measured) {
+        let Some(truth) = m.truth else { continue };
+        r.truth_camera = Some(inverse.compose(&Pose2::from(truth.camera)));
+        if let Some(origin) = origin {
+            r.truth_walker_m =
+                Some(inverse.transform_point(Vec2::new(truth.walker.x, truth.walker.y)) - origin);
+        }
+    }
+}
+
+fn summarise(results: &[FrameResult], camera: CameraSource) -> Summary {
+    let count = |flag: WalkerFlag| results.iter().filter(|r| r.flag == flag).count();
+    let has_truth = results.iter().all(|r| r.truth_camera.is_some());
+    let errors = |pick: &dyn Fn(&FrameResult) -> Option<Pose2>| {
+        if !has_truth {
+            return None;
+        }
+        let pairs: Option<Vec<(Pose2, Pose2)>> = results
+            .iter()
+            .map(|r| Some((pick(r)?, r.truth_camera?)))
+            .collect();
+        pairs.map(|pairs| camera_errors(&pairs))
+    };
+    Summary {
+        frames: results.len(),
+        detected_frames: results
+            .iter()
+            .filter(|r| matches!(r.flag, WalkerFlag::Detected | WalkerFlag::Doubtful))
+            .count(),
+        doubtful_frames: count(WalkerFlag::Doubtful),
+        corrected_frames: count(WalkerFlag::Corrected),
+        missing_frames: count(WalkerFlag::Missing),
+        absent_frames: count(WalkerFlag::Absent),
+        doubtful: results
+            .iter()
+            .filter(|r| matches!(r.flag, WalkerFlag::Doubtful | WalkerFlag::Missing))
+            .map(|r| r.frame)
+            .collect(),
+        missing: results
+            .iter()
+            .filter(|r| r.flag == WalkerFlag::Missing)
+            .map(|r| r.frame)
+            .collect(),
+        camera,
+        walker_path_m: path_length(results.iter().filter_map(|r| r.walker_m)),
+        camera_path_m: path_length(results.iter().map(|r| chosen_camera(r, camera).translation())),
+        mvo_failed_frames: results.iter().filter(|r| !r.mvo_ok).count(),
+        fused_ro_only_frames: results
+            .iter()
+            .filter(|r| r.camera_fused.source == crate::fusion::StepSource::Ro)
+            .count(),
+        walker: has_truth.then(|| walker_errors(results)).flatten(),
+        camera_ro: errors(&|r| r.camera_ro),
+        camera_mvo: errors(&|r| Some(r.camera_mvo)),
+        camera_fused: errors(&|r| Some(r.camera_fused.pose)),
+    }
+}
+
+/// Opens the recording at `path` and reconstructs it.
+pub fn reconstruct_file(
+    path: &Path,
+    params: &ReconstructParams,
+    corrections: &Corrections,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<Reconstruction, ReconstructError> {
+    let recording = Recording::open(path)?;
+    reconstruct(&recording, params, corrections, progress)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn segments_cover_every_frame_and_share_their_ends() {
+        for (frames, threads) in [(1, 4), (59, 2), (600, 2), (18_000, 3), (121, 8)] {
+            let s = segments(frames, threads);
+            assert_eq!(s.first().unwrap().0, 0);
+            assert_eq!(s.last().unwrap().1, frames - 1);
+            for pair in s.windows(2) {
+                assert_eq!(pair[0].1, pair[1].0);
+            }
+            assert!(s.len() <= threads);
+        }
+    }
+}
