@@ -158,6 +158,29 @@ fn import_footage(args: &Args) -> anyhow::Result<PathBuf> {
             args.input.display()
         );
     };
-    let _ = (m_per_px, fps);
-    anyhow::bail!("{}: footage import is not available yet", args.input.display())
+    let options = footage::ImportOptions {
+        m_per_px,
+        source: footage::SourceOptions {
+            fps: Some(fps),
+            ..Default::default()
+        },
+        sync_to_disk: false,
+    };
+    let out = args.out.join(FOOTAGE_FILE);
+    let bar = progress_bar(!args.quiet, 0, "importing");
+    let mut tick = |n: u64| bar.set_position(n);
+    let summary = footage::import(&args.input, &options, &out, args.overwrite, Some(&mut tick))?;
+    bar.finish_and_clear();
+    eprintln!(
+        "walkertrack: imported {} frames of {}x{} at {} fps into {}",
+        summary.frames,
+        summary.width_px,
+        summary.height_px,
+        summary.fps,
+        out.display()
+    );
+    Ok(out)
 }
+
+/// Footage imported as a recording, inside the output folder.
+pub const FOOTAGE_FILE: &str = "footage.mcap";

@@ -185,3 +185,62 @@ fn inspect_names_the_file_it_cannot_read_and_goes_on() {
     );
     assert!(String::from_utf8_lossy(&o.stdout).contains("15 frames"));
 }
+
+#[test]
+fn footage_in_a_folder_of_images_is_reconstructed_by_visual_odometry() {
+    let dir = scratch("footage");
+    let frames = dir.join("frames");
+    let o = walkertrack(&[
+        "sim-frames",
+        "--scenario",
+        "atta",
+        "--seed",
+        "2",
+        "--frames",
+        "60",
+        "--out",
+        frames.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let out = dir.join("reconstruction");
+    let args = [
+        "reconstruct",
+        frames.to_str().unwrap(),
+        "--quiet",
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    // Footage needs its scale and rate.
+    let o = walkertrack(&args);
+    assert!(!o.status.success());
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("--m-per-px"),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let mut with_scale = args.to_vec();
+    with_scale.extend(["--m-per-px", "0.000634", "--fps", "30", "--overwrite"]);
+    let o = walkertrack(&with_scale);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("reconstruction.json")).unwrap()).unwrap();
+    assert_eq!(summary["frames"], 60);
+    assert_eq!(summary["detected_frames"], 60);
+    assert_eq!(summary["mvo_failed_frames"], 0);
+    assert!(out.join("footage.mcap").exists());
+    // The walker's net displacement against truth.csv's (the first frame's
+    // axes are the arena's here: the open-loop robot starts at heading 0).
+    let truth = std::fs::read_to_string(frames.join("truth.csv")).unwrap();
+    let rows: Vec<Vec<f64>> = truth
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+        .collect();
+    let (first, last) = (&rows[0], &rows[rows.len() - 1]);
+    let truth_net = (last[2] - first[2], last[3] - first[3]);
+    let trajectory = std::fs::read_to_string(out.join("trajectory.csv")).unwrap();
+    let last_row: Vec<&str> = trajectory.lines().last().unwrap().split(',').collect();
+    let (x, y): (f64, f64) = (last_row[1].parse().unwrap(), last_row[2].parse().unwrap());
+    let error = ((x - truth_net.0).powi(2) + (y - truth_net.1).powi(2)).sqrt();
+    assert!(error < 1e-3, "net displacement ({x}, {y}) against {truth_net:?}");
+}
