@@ -69,6 +69,20 @@ fn the_ant_is_reconstructed_within_a_millimetre_on_textured_floor() {
             ro.drift_percent > 0.05,
             "the simulator's slip shows in RO: {ro:?}"
         );
+        let mut heading_errors: Vec<f64> = r
+            .frames
+            .iter()
+            .filter(|f| f.truth_moving == Some(true))
+            .filter_map(|f| Some(geometry::wrap_angle(f.heading_rad? - f.truth_heading_rad?).abs()))
+            .collect();
+        heading_errors.sort_by(f64::total_cmp);
+        let median = heading_errors[heading_errors.len() / 2];
+        let p90 = heading_errors[heading_errors.len() * 9 / 10];
+        println!("atta seed {seed}: heading error median {median:.3} rad, p90 {p90:.3} rad");
+        assert!(
+            median < 0.15 && p90 < 0.5,
+            "seed {seed}: heading median {median}, p90 {p90}"
+        );
     }
 }
 

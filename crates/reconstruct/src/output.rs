@@ -46,9 +46,10 @@ fn write_file(dir: &Path, name: &str, text: &str) -> Result<(), ReconstructError
 }
 
 /// `t,x,y` (s, m), then the frame index, the flag, the detection's
-/// confidence, the walker's pixel, and the fused camera step's source.
+/// confidence, the heading (rad, empty if unknown), the walker's pixel, and
+/// the fused camera step's source.
 pub fn trajectory_csv(reconstruction: &Reconstruction) -> String {
-    let mut text = String::from("t,x,y,frame,flag,confidence,u_px,v_px,camera_step\n");
+    let mut text = String::from("t,x,y,frame,flag,confidence,heading_rad,u_px,v_px,camera_step\n");
     for r in &reconstruction.frames {
         let (Some(p), Some(px)) = (r.walker_m, r.walker_px) else {
             continue;
@@ -57,8 +58,9 @@ pub fn trajectory_csv(reconstruction: &Reconstruction) -> String {
             .ok()
             .and_then(|v| v.as_str().map(str::to_string))
             .unwrap_or_default();
+        let heading = r.heading_rad.map(|h| format!("{h:.4}")).unwrap_or_default();
         text += &format!(
-            "{:.6},{:.7},{:.7},{},{},{:.3},{:.3},{:.3},{source}\n",
+            "{:.6},{:.7},{:.7},{},{},{:.3},{heading},{:.3},{:.3},{source}\n",
             r.time_s,
             p.x,
             p.y,

@@ -104,6 +104,11 @@ pub struct FrameResult {
     /// The walker's pixel (detected or corrected).
     pub walker_px: Option<Vec2>,
     pub confidence: f64,
+    /// The body's long axis in the image, radians (u right, v down), modulo π.
+    pub axis_px_rad: Option<f64>,
+    /// The walker's heading on the ground (same axes as `walker_m`): the
+    /// body axis, turned to point the way the walker goes.
+    pub heading_rad: Option<f64>,
     /// The walker on the ground: origin at its first position, axes of the
     /// first frame (x along its columns, y against its rows), metres.
     pub walker_m: Option<Vec2>,
@@ -115,6 +120,9 @@ pub struct FrameResult {
     pub camera_fused: FusedPose,
     /// The truth, in the same frame as the reconstruction, when recorded.
     pub truth_walker_m: Option<Vec2>,
+    /// The walker's true heading, and whether it was moving.
+    pub truth_heading_rad: Option<f64>,
+    pub truth_moving: Option<bool>,
     pub truth_camera: Option<Pose2>,
 }
 
@@ -263,6 +271,10 @@ pub fn reconstruct(
                     }
                     (None, None) => (None, 0.0, WalkerFlag::Missing, Some("no walker found")),
                 };
+            let axis_px_rad = match flag {
+                WalkerFlag::Detected | WalkerFlag::Doubtful => m.detection.map(|(d, _)| d.orientation_rad),
+                _ => None,
+            };
             FrameResult {
                 position,
                 frame: m.frame,
@@ -271,6 +283,8 @@ pub fn reconstruct(
                 reason,
                 walker_px,
                 confidence,
+                axis_px_rad,
+                heading_rad: None,
                 walker_m: None,
                 camera_ro: ro.as_ref().map(|ro| ro[position]),
                 camera_mvo: mvo_poses[position],
@@ -278,12 +292,15 @@ pub fn reconstruct(
                 mvo_quality: m.vo_quality,
                 camera_fused: fused[position],
                 truth_walker_m: None,
+                truth_heading_rad: None,
+                truth_moving: None,
                 truth_camera: None,
             }
         })
         .collect();
     compose(&mut results, params.camera, &camera_model);
     judge_speed(&mut results, params.detection.max_speed_m_s);
+    orient(&mut results, params.camera);
     add_truth(&mut results, &measured);
 
     let summary = summarise(&results, params.camera);
@@ -447,6 +464,49 @@ fn judge_speed(results: &mut [FrameResult], max_speed_m_s: f64) {
     }
 }
 
+/// Turns each body axis into a heading: on the ground the axis is
+/// `camera θ - axis_px` (rows run against y), modulo π; of its two
+/// directions the one closer to the walker's motion over the surrounding
+/// `HALF_WINDOW` frames on each side, or, when the walker barely moves, the
+/// one closer to the previous heading.
+fn orient(results: &mut [FrameResult], source: CameraSource) {
+    const HALF_WINDOW: usize = 5;
+    // Less motion than this over the window says nothing of direction.
+    const MIN_MOTION_M: f64 = 0.5e-3;
+    let mut previous: Option<f64> = None;
+    for k in 0..results.len() {
+        let Some(axis_px) = results[k].axis_px_rad else {
+            continue;
+        };
+        let axis = geometry::wrap_angle(chosen_camera(&results[k], source).theta - axis_px);
+        let before = results[k.saturating_sub(HALF_WINDOW)..k]
+            .iter()
+            .find_map(|r| r.walker_m);
+        let after = results[k + 1..(k + 1 + HALF_WINDOW).min(results.len())]
+            .iter()
+            .rev()
+            .find_map(|r| r.walker_m);
+        let motion = match (before, after, results[k].walker_m) {
+            (Some(a), Some(b), _) => Some(b - a),
+            (Some(a), None, Some(here)) => Some(here - a),
+            (None, Some(b), Some(here)) => Some(b - here),
+            _ => None,
+        };
+        let reference = motion
+            .filter(|m| m.norm() >= MIN_MOTION_M)
+            .map(|m| m.y.atan2(m.x))
+            .or(previous);
+        let heading = match reference {
+            Some(r) if geometry::wrap_angle(axis - r).abs() > std::f64::consts::FRAC_PI_2 => {
+                geometry::wrap_angle(axis + std::f64::consts::PI)
+            }
+            _ => axis,
+        };
+        results[k].heading_rad = Some(heading);
+        previous = Some(heading);
+    }
+}
+
 /// The truth in the reconstruction's frame: relative to the first frame's
 /// true camera, the walker's origin at its true position in the first
 /// positioned frame.
@@ -466,6 +526,8 @@ fn add_truth(results: &mut [FrameResult], measured: &[Measured]) {
     for (r, m) in results.iter_mut().zip(measured) {
         let Some(truth) = m.truth else { continue };
         r.truth_camera = Some(inverse.compose(&Pose2::from(truth.camera)));
+        r.truth_heading_rad = Some(geometry::wrap_angle(truth.walker.theta - first_camera.theta));
+        r.truth_moving = Some(truth.walker_moving);
         if let Some(origin) = origin {
             r.truth_walker_m =
                 Some(inverse.transform_point(Vec2::new(truth.walker.x, truth.walker.y)) - origin);
