@@ -29,6 +29,10 @@ pub struct Args {
     /// Footage only: frames per second.
     #[arg(long, value_name = "F")]
     fps: Option<f64>,
+    /// Skip the second pass that measures the walker against a background
+    /// from neighbouring frames aligned by the camera's motion.
+    #[arg(long)]
+    no_refine: bool,
     /// Worker threads (default: every core).
     #[arg(long, default_value_t = 0)]
     threads: usize,
@@ -57,11 +61,8 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         Camera::Mvo => CameraSource::Mvo,
         Camera::Fused => CameraSource::Fused,
     };
-    let params = ReconstructParams {
-        camera,
-        threads: args.threads,
-        ..ReconstructParams::default()
-    };
+    let mut params = ReconstructParams { camera, threads: args.threads, ..ReconstructParams::default() };
+    params.refine.enabled = !args.no_refine;
     let is_recording = args.input.is_file()
         && std::fs::File::open(&args.input)
             .and_then(|mut f| {
@@ -92,7 +93,9 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             recording.frame_count()
         );
     }
-    let bar = progress_bar(!args.quiet, recording.frame_count() as u64, "reconstructing");
+    // The refinement reads every frame a second time.
+    let passes = 1 + u64::from(params.refine.enabled);
+    let bar = progress_bar(!args.quiet, passes * recording.frame_count() as u64, "reconstructing");
     let reconstruction = reconstruct::reconstruct(&recording, &params, &corrections, &|n| bar.inc(n))
         .with_context(|| format!("cannot reconstruct {}", recording_path.display()))?;
     bar.finish_and_clear();

@@ -58,6 +58,19 @@ fn the_ant_is_reconstructed_within_a_millimetre_on_textured_floor() {
         );
         assert_eq!(s.frames, 1200);
         assert_eq!(s.missing_frames, 0, "seed {seed}");
+        // Nearly every frame measured against the aligned background, to a
+        // twentieth of a pixel.
+        assert!(
+            s.refined_frames * 10 >= s.frames * 9,
+            "seed {seed}: {} refined",
+            s.refined_frames
+        );
+        let median_px = s.walker_pixel_error_median_px.unwrap();
+        println!(
+            "atta seed {seed}: walker pixel error median {median_px:.3} px, p95 {:.3} px",
+            s.walker_pixel_error_p95_px.unwrap()
+        );
+        assert!(median_px < 0.08, "seed {seed}: median pixel error {median_px}");
         assert!(walker.ate_m <= 1e-3, "seed {seed}: walker {walker:?}");
         assert!(mvo.path_m > 0.1, "the camera moved: {mvo:?}");
         assert!(mvo.drift_percent <= 0.2, "seed {seed}: {mvo:?}");

@@ -21,6 +21,7 @@ pub mod fusion;
 pub mod metrics;
 pub mod output;
 pub mod pipeline;
+pub mod refine;
 pub mod wheel_odometry;
 
 pub use corrections::{Correction, Corrections};

@@ -27,6 +27,7 @@ use crate::corrections::{Correction, Corrections};
 use crate::detect::{DetectionParams, WalkerDetector};
 use crate::fusion::{fuse, FusedPose, FusionParams, VisualStep};
 use crate::metrics::{camera_errors, path_length, walker_errors, CameraErrors, WalkerErrors};
+use crate::refine::{RefineParams, Refiner, View};
 use crate::wheel_odometry::{camera_poses, RobotTrack};
 use crate::ReconstructError;
 
@@ -59,6 +60,7 @@ pub struct ReconstructParams {
     pub vo: VisualOdometryParams,
     pub detection: DetectionParams,
     pub fusion: FusionParams,
+    pub refine: RefineParams,
     /// Worker threads; 0 uses every core.
     pub threads: usize,
 }
@@ -70,6 +72,7 @@ impl Default for ReconstructParams {
             vo: VisualOdometryParams::default(),
             detection: DetectionParams::default(),
             fusion: FusionParams::default(),
+            refine: RefineParams::default(),
             threads: 0,
         }
     }
@@ -117,6 +120,11 @@ pub struct FrameResult {
     pub camera_mvo: Pose2,
     pub mvo_ok: bool,
     pub mvo_quality: MotionQuality,
+    /// The walker's pixel was measured against the aligned background
+    /// (`refine`), not only by the threshold detector.
+    pub refined: bool,
+    /// The walker's true pixel, when recorded.
+    pub truth_px: Option<Vec2>,
     pub camera_fused: FusedPose,
     /// The truth, in the same frame as the reconstruction, when recorded.
     pub truth_walker_m: Option<Vec2>,
@@ -145,6 +153,12 @@ pub struct Summary {
     pub mvo_failed_frames: usize,
     /// Frames whose fused step rests on RO alone.
     pub fused_ro_only_frames: usize,
+    /// Frames whose walker was measured against the aligned background.
+    pub refined_frames: usize,
+    /// Distance of the walker's pixel from the true one, when recorded:
+    /// median and 95th percentile over the detected frames, pixels.
+    pub walker_pixel_error_median_px: Option<f64>,
+    pub walker_pixel_error_p95_px: Option<f64>,
     /// Against the truth, when the recording has it.
     pub walker: Option<WalkerErrors>,
     pub camera_ro: Option<CameraErrors>,
@@ -290,6 +304,8 @@ pub fn reconstruct(
                 camera_mvo: mvo_poses[position],
                 mvo_ok: m.vo_ok,
                 mvo_quality: m.vo_quality,
+                refined: false,
+                truth_px: m.truth.map(|t| t.walker_px()),
                 camera_fused: fused[position],
                 truth_walker_m: None,
                 truth_heading_rad: None,
@@ -299,6 +315,24 @@ pub fn reconstruct(
         })
         .collect();
     compose(&mut results, params.camera, &camera_model);
+    if params.refine.enabled {
+        let refined = pool.install(|| {
+            refine_all(
+                recording,
+                &results,
+                &measured,
+                params,
+                &camera_model,
+                threads,
+                progress,
+            )
+        })?;
+        for (k, position_px) in refined {
+            results[k].walker_px = Some(position_px);
+            results[k].refined = true;
+        }
+        compose(&mut results, params.camera, &camera_model);
+    }
     judge_speed(&mut results, params.detection.max_speed_m_s);
     orient(&mut results, params.camera);
     add_truth(&mut results, &measured);
@@ -572,6 +606,9 @@ fn summarise(results: &[FrameResult], camera: CameraSource) -> Summary {
         walker_path_m: path_length(results.iter().filter_map(|r| r.walker_m)),
         camera_path_m: path_length(results.iter().map(|r| chosen_camera(r, camera).translation())),
         mvo_failed_frames: results.iter().filter(|r| !r.mvo_ok).count(),
+        refined_frames: results.iter().filter(|r| r.refined).count(),
+        walker_pixel_error_median_px: pixel_error(results, 0.5),
+        walker_pixel_error_p95_px: pixel_error(results, 0.95),
         fused_ro_only_frames: results
             .iter()
             .filter(|r| r.camera_fused.source == crate::fusion::StepSource::Ro)
@@ -581,6 +618,152 @@ fn summarise(results: &[FrameResult], camera: CameraSource) -> Summary {
         camera_mvo: errors(&|r| Some(r.camera_mvo)),
         camera_fused: errors(&|r| Some(r.camera_fused.pose)),
     }
+}
+
+/// A quantile of the detected frames' pixel errors against the truth.
+fn pixel_error(results: &[FrameResult], quantile: f64) -> Option<f64> {
+    let mut errors: Vec<f64> = results
+        .iter()
+        .filter(|r| matches!(r.flag, WalkerFlag::Detected | WalkerFlag::Doubtful))
+        .filter_map(|r| Some(r.walker_px?.distance(r.truth_px?)))
+        .collect();
+    if errors.is_empty() {
+        return None;
+    }
+    errors.sort_by(f64::total_cmp);
+    Some(errors[((errors.len() - 1) as f64 * quantile).round() as usize])
+}
+
+/// Frames of a recording read forward once, kept while they may serve as
+/// another frame's background.
+struct FrameWindow<'r> {
+    reader: recording::FrameReader<'r>,
+    frames: std::collections::VecDeque<(usize, Vec<u8>)>,
+}
+
+impl FrameWindow<'_> {
+    /// Makes sure frames `first..=last` are loaded, reading forward.
+    fn ensure(&mut self, first: usize, last: usize) -> Result<(), ReconstructError> {
+        if self.frames.front().is_none_or(|(p, _)| *p > first) {
+            self.frames.clear();
+        }
+        let next = self.frames.back().map_or(first, |(p, _)| p + 1);
+        for p in next..=last {
+            self.frames.push_back((p, self.reader.frame(p)?.frame.pixels));
+        }
+        Ok(())
+    }
+
+    /// The pixels of a loaded frame.
+    fn pixels(&self, position: usize) -> Option<&[u8]> {
+        let front = self.frames.front()?.0;
+        self.frames
+            .get(position.checked_sub(front)?)
+            .map(|(_, pixels)| &pixels[..])
+    }
+
+    fn forget_before(&mut self, position: usize) {
+        while self.frames.front().is_some_and(|(p, _)| *p < position) {
+            self.frames.pop_front();
+        }
+    }
+}
+
+/// The nearest frames before and after `k` (within the search) where the
+/// walker stood at least `clearance_m` away from where it is in `k`.
+fn clear_neighbours(results: &[FrameResult], k: usize, clearance_m: f64, reach: usize) -> Vec<usize> {
+    let Some(here) = results[k].walker_m else {
+        return Vec::new();
+    };
+    let clear = |j: &usize| {
+        results[*j]
+            .walker_m
+            .is_some_and(|p| p.distance(here) >= clearance_m)
+    };
+    let before = (k.saturating_sub(reach)..k).rev().find(clear);
+    let after = (k + 1..(k + 1 + reach).min(results.len())).find(clear);
+    before.into_iter().chain(after).collect()
+}
+
+/// Second pass: every detected walker measured against the background of
+/// its clear neighbours (`refine`), in parallel over blocks of frames.
+/// Returns the refined pixels by frame position.
+fn refine_all(
+    recording: &Recording,
+    results: &[FrameResult],
+    measured: &[Measured],
+    params: &ReconstructParams,
+    camera: &CameraModel,
+    threads: usize,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<Vec<(usize, Vec2)>, ReconstructError> {
+    let mut lengths: Vec<f64> = measured
+        .iter()
+        .filter_map(|m| m.detection.map(|(d, _)| d.length_px))
+        .collect();
+    if lengths.is_empty() {
+        return Ok(Vec::new());
+    }
+    lengths.sort_by(f64::total_cmp);
+    let body_length_m = lengths[lengths.len() / 2] * camera.m_per_px;
+    let clearance_m = params.refine.clearance_body_lengths * body_length_m;
+    let reach = params.refine.max_offset_frames;
+    let n = results.len();
+    let blocks: Vec<(usize, usize)> = (0..threads.max(1))
+        .map(|i| (i * n / threads.max(1), (i + 1) * n / threads.max(1)))
+        .filter(|(a, b)| a < b)
+        .collect();
+    let per_block: Vec<Vec<(usize, Vec2)>> = blocks
+        .par_iter()
+        .map(|&(first, end)| -> Result<Vec<(usize, Vec2)>, ReconstructError> {
+            let mut window = FrameWindow {
+                reader: recording.reader()?,
+                frames: Default::default(),
+            };
+            let mut refiner = Refiner::default();
+            let mut out = Vec::new();
+            for k in first..end {
+                progress(1);
+                let r = &results[k];
+                let Some(estimate) = r
+                    .walker_px
+                    .filter(|_| matches!(r.flag, WalkerFlag::Detected | WalkerFlag::Doubtful))
+                else {
+                    continue;
+                };
+                let neighbours = clear_neighbours(results, k, clearance_m, reach);
+                if neighbours.is_empty() {
+                    continue;
+                }
+                window.forget_before(k.saturating_sub(reach));
+                let first_needed = neighbours.iter().copied().min().unwrap_or(k).min(k);
+                let last_needed = neighbours.iter().copied().max().unwrap_or(k).max(k);
+                window.ensure(first_needed, last_needed)?;
+                let pose = |j: usize| chosen_camera(&results[j], params.camera);
+                let views: Option<Vec<View<'_>>> = neighbours
+                    .iter()
+                    .map(|&j| {
+                        Some(View {
+                            pixels: window.pixels(j)?,
+                            pose: pose(j),
+                        })
+                    })
+                    .collect();
+                let (Some(views), Some(pixels)) = (views, window.pixels(k)) else {
+                    continue;
+                };
+                let current = View {
+                    pixels,
+                    pose: pose(k),
+                };
+                if let Some(refined) = refiner.refine(camera, current, &views, estimate, &params.refine) {
+                    out.push((k, refined.position_px));
+                }
+            }
+            Ok(out)
+        })
+        .collect::<Result<_, _>>()?;
+    Ok(per_block.into_iter().flatten().collect())
 }
 
 /// Opens the recording at `path` and reconstructs it.

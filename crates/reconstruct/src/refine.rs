@@ -1,0 +1,394 @@
+//! The walker measured against the floor itself: a background for frame k
+//! made from neighbouring frames, aligned by the camera's motion, in which
+//! the walker is elsewhere. What real time could not afford: it needs frames
+//! from the future and the whole run's camera trajectory.
+//!
+//! For a pixel q of the ROI around the first detection, the floor point
+//! under it is seen in frame j at `S_jk(q)`, where `S_jk` is the pixel motion
+//! of the camera from k to j (`vision::pose_to_pixel_motion` of
+//! `P_j⁻¹ ∘ P_k`). The background is the mean of the neighbours sampled
+//! bilinearly there, `B(q)`; the walker is what is darker than it,
+//! `D(q) = B(q) - I_k(q)`, less the median of `D` on the ROI's border (the
+//! vignetting and exposure differ a little between frames). With `L` the
+//! walker's own grey level (the median over its fully covered pixels), a
+//! pixel's coverage by the walker is `c = D / (B - L)`, clamped to [0, 1], so
+//! the coverage-weighted centroid over the walker's region is the
+//! silhouette's centroid, free of the floor's texture under and around it.
+//! The region: the pixels above
+//! `max(k_noise σ_D, peak_fraction * peak)` connected to the pixel nearest
+//! the first detection, grown by one pixel ring, where σ_D is estimated
+//! robustly (1.4826 × the median absolute deviation on the border).
+//!
+//! Fails (returns `None`) when no neighbour shows the floor clear of the
+//! walker (it paused for longer than the search reaches), when the ROI
+//! leaves either frame, or when nothing stands out. O(ROI) per frame.
+
+use geometry::{CameraModel, Pose2, Vec2};
+use serde::{Deserialize, Serialize};
+use vision::pose_to_pixel_motion;
+
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RefineParams {
+    /// Use the aligned background at all.
+    pub enabled: bool,
+    /// Half side of the measured square, pixels.
+    pub roi_half_px: u32,
+    /// Frames searched on each side for a clear view of the floor.
+    pub max_offset_frames: usize,
+    /// How far (in body lengths) the walker must have moved for a neighbour
+    /// to show the floor under it.
+    pub clearance_body_lengths: f64,
+    /// Threshold: this many noise sigmas...
+    pub k_noise: f64,
+    /// ...or this fraction of the walker's peak contrast, whichever is higher.
+    pub peak_fraction: f64,
+    /// A refined centre further than this from the first detection is not
+    /// trusted (the first detection stays), pixels.
+    pub max_shift_px: f64,
+}
+
+impl Default for RefineParams {
+    fn default() -> Self {
+        Self {
+            enabled: true,
+            roi_half_px: 24,
+            max_offset_frames: 90,
+            clearance_body_lengths: 1.5,
+            k_noise: 4.0,
+            peak_fraction: 0.2,
+            max_shift_px: 3.0,
+        }
+    }
+}
+
+/// One refined measurement.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Refined {
+    pub position_px: Vec2,
+    /// The walker's area: the sum of its pixels' coverage.
+    pub area_px: f64,
+    /// Peak contrast over the noise.
+    pub contrast_to_noise: f64,
+}
+
+/// Reusable buffers for one thread.
+#[derive(Default)]
+pub struct Refiner {
+    difference: Vec<f32>,
+    background: Vec<f32>,
+    levels: Vec<f32>,
+    valid: Vec<bool>,
+    border: Vec<f32>,
+    core: Vec<bool>,
+    region: Vec<bool>,
+    stack: Vec<usize>,
+    motions: Vec<geometry::Similarity2>,
+}
+
+/// A frame's pixels and its camera pose (relative to the first frame's).
+#[derive(Clone, Copy)]
+pub struct View<'a> {
+    pub pixels: &'a [u8],
+    pub pose: Pose2,
+}
+
+impl Refiner {
+    /// Measures the walker near `estimate` in `current`, against the
+    /// background of `neighbours`.
+    pub fn refine(
+        &mut self,
+        camera: &CameraModel,
+        current: View<'_>,
+        neighbours: &[View<'_>],
+        estimate: Vec2,
+        params: &RefineParams,
+    ) -> Option<Refined> {
+        let (width, height) = (camera.width_px as usize, camera.height_px as usize);
+        let half = params.roi_half_px as i64;
+        let (cu, cv) = (estimate.x.round() as i64, estimate.y.round() as i64);
+        if cu - half < 0 || cv - half < 0 || cu + half >= width as i64 || cv + half >= height as i64 {
+            return None;
+        }
+        let side = (2 * half + 1) as usize;
+        let (u0, v0) = ((cu - half) as usize, (cv - half) as usize);
+        self.difference.clear();
+        self.difference.resize(side * side, 0.0);
+        self.background.clear();
+        self.background.resize(side * side, 0.0);
+        self.valid.clear();
+        self.valid.resize(side * side, true);
+        self.motions.clear();
+        self.motions.extend(
+            neighbours
+                .iter()
+                .map(|n| pose_to_pixel_motion(camera, &n.pose.between(&current.pose))),
+        );
+        for j in 0..side {
+            for i in 0..side {
+                let (u, v) = (u0 + i, v0 + j);
+                let q = Vec2::new(u as f64, v as f64);
+                let mut sum = 0.0;
+                for (n, motion) in neighbours.iter().zip(&self.motions) {
+                    match bilinear(n.pixels, width, height, motion.apply(q)) {
+                        Some(value) => sum += value,
+                        None => {
+                            self.valid[j * side + i] = false;
+                            break;
+                        }
+                    }
+                }
+                let background = sum / neighbours.len() as f64;
+                self.background[j * side + i] = background as f32;
+                self.difference[j * side + i] =
+                    (background - f64::from(current.pixels[v * width + u])) as f32;
+            }
+        }
+        if self.valid.iter().any(|v| !v) || neighbours.is_empty() {
+            return None;
+        }
+        // Offset and noise from the border, where the walker is not.
+        self.border.clear();
+        for j in 0..side {
+            for i in 0..side {
+                if i < 2 || j < 2 || i >= side - 2 || j >= side - 2 {
+                    self.border.push(self.difference[j * side + i]);
+                }
+            }
+        }
+        let offset = median(&mut self.border);
+        for value in &mut self.border {
+            *value = (*value - offset).abs();
+        }
+        let sigma = (1.4826 * median(&mut self.border)).max(0.5);
+        for d in &mut self.difference {
+            *d -= offset;
+        }
+        let peak = self.difference.iter().copied().fold(0.0f32, f32::max);
+        let threshold = (params.k_noise as f32 * sigma).max(params.peak_fraction as f32 * peak);
+        if peak < threshold || peak < params.k_noise as f32 * sigma {
+            return None;
+        }
+        // The above-threshold pixel nearest the estimate seeds the region.
+        let centre = (half as usize, half as usize);
+        let seed = (0..side * side)
+            .filter(|&k| self.difference[k] >= threshold)
+            .min_by_key(|&k| {
+                let (i, j) = (k % side, k / side);
+                (i as i64 - centre.0 as i64).pow(2) + (j as i64 - centre.1 as i64).pow(2)
+            })?;
+        self.core.clear();
+        self.core.resize(side * side, false);
+        self.stack.clear();
+        self.stack.push(seed);
+        self.core[seed] = true;
+        while let Some(k) = self.stack.pop() {
+            let (i, j) = (k % side, k / side);
+            for (di, dj) in [
+                (-1i64, 0i64),
+                (1, 0),
+                (0, -1),
+                (0, 1),
+                (-1, -1),
+                (1, 1),
+                (-1, 1),
+                (1, -1),
+            ] {
+                let (ni, nj) = (i as i64 + di, j as i64 + dj);
+                if ni < 0 || nj < 0 || ni >= side as i64 || nj >= side as i64 {
+                    continue;
+                }
+                let n = nj as usize * side + ni as usize;
+                if !self.core[n] && self.difference[n] >= threshold {
+                    self.core[n] = true;
+                    self.stack.push(n);
+                }
+            }
+        }
+        // One ring more: the faint, partly covered edge pixels carry weight too.
+        self.region.clear();
+        self.region.extend_from_slice(&self.core);
+        for k in 0..side * side {
+            if self.core[k] {
+                let (i, j) = (k % side, k / side);
+                for nj in j.saturating_sub(1)..=(j + 1).min(side - 1) {
+                    for ni in i.saturating_sub(1)..=(i + 1).min(side - 1) {
+                        self.region[nj * side + ni] = true;
+                    }
+                }
+            }
+        }
+        // The walker's own grey level: the median of its darkest part (the
+        // pixels it covers fully), so that a pixel's weight is its coverage,
+        // `(B - I) / (B - L)`, whatever the floor's brightness under it.
+        self.levels.clear();
+        for k in 0..side * side {
+            if self.core[k] && self.difference[k] >= 0.6 * peak {
+                self.levels.push(self.background[k] - self.difference[k] - offset);
+            }
+        }
+        let walker_level = median(&mut self.levels);
+        let (mut sw, mut su, mut sv, mut area) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
+        for k in 0..side * side {
+            if self.region[k] {
+                let contrast = (self.background[k] - offset - walker_level).max(1.0);
+                let w = f64::from((self.difference[k] / contrast).clamp(0.0, 1.0));
+                let (i, j) = (k % side, k / side);
+                sw += w;
+                su += w * (u0 + i) as f64;
+                sv += w * (v0 + j) as f64;
+                area += w;
+            }
+        }
+        if sw <= 0.0 {
+            return None;
+        }
+        let position_px = Vec2::new(su / sw, sv / sw);
+        (position_px.distance(estimate) <= params.max_shift_px).then_some(Refined {
+            position_px,
+            area_px: area,
+            contrast_to_noise: f64::from(peak / sigma),
+        })
+    }
+}
+
+fn median(values: &mut [f32]) -> f32 {
+    if values.is_empty() {
+        return 0.0;
+    }
+    let mid = values.len() / 2;
+    values.select_nth_unstable_by(mid, f32::total_cmp);
+    values[mid]
+}
+
+/// The image at `p` by bilinear interpolation, `None` outside.
+fn bilinear(pixels: &[u8], width: usize, height: usize, p: Vec2) -> Option<f64> {
+    if !(p.x >= 0.0 && p.y >= 0.0 && p.x <= (width - 1) as f64 && p.y <= (height - 1) as f64) {
+        return None;
+    }
+    let (x0, y0) = (p.x.floor() as usize, p.y.floor() as usize);
+    let (x1, y1) = ((x0 + 1).min(width - 1), (y0 + 1).min(height - 1));
+    let (fx, fy) = (p.x - x0 as f64, p.y - y0 as f64);
+    let at = |x: usize, y: usize| f64::from(pixels[y * width + x]);
+    let top = at(x0, y0) * (1.0 - fx) + at(x1, y0) * fx;
+    let bottom = at(x0, y1) * (1.0 - fx) + at(x1, y1) * fx;
+    Some(top * (1.0 - fy) + bottom * fy)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A textured floor, shifted by the camera, with a dark disc (the walker)
+    /// of known centre drawn with anti-aliasing.
+    fn frame(camera: &CameraModel, pose: Pose2, walker: Option<Vec2>) -> Vec<u8> {
+        let (w, h) = (camera.width_px as usize, camera.height_px as usize);
+        let mut pixels = vec![0u8; w * h];
+        for v in 0..h {
+            for u in 0..w {
+                let g = camera.pixel_to_ground(&pose, Vec2::new(u as f64, v as f64));
+                let texture = 128.0
+                    + 40.0 * (g.x * 900.0).sin() * (g.y * 700.0).cos()
+                    + 20.0 * (g.x * 2300.0 + g.y * 1700.0).sin();
+                let mut value = texture;
+                if let Some(c) = walker {
+                    // Coverage of a 4 px radius disc, by 4 x 4 supersampling.
+                    let mut cover = 0.0;
+                    for sj in 0..4 {
+                        for si in 0..4 {
+                            let s = Vec2::new(
+                                u as f64 - 0.375 + 0.25 * si as f64,
+                                v as f64 - 0.375 + 0.25 * sj as f64,
+                            );
+                            if s.distance(c) <= 4.0 {
+                                cover += 1.0 / 16.0;
+                            }
+                        }
+                    }
+                    value = value * (1.0 - cover) + 30.0 * cover;
+                }
+                pixels[v * w + u] = value.round().clamp(0.0, 255.0) as u8;
+            }
+        }
+        pixels
+    }
+
+    #[test]
+    fn the_centre_of_a_walker_on_texture_is_found_against_an_aligned_background() {
+        let camera = CameraModel::centred(96, 96, 0.000634).unwrap();
+        let here = Pose2::new(0.0, 0.0, 0.0);
+        let before = Pose2::new(-0.004, 0.001, 0.02);
+        let after = Pose2::new(0.003, -0.002, -0.03);
+        let walker = Vec2::new(47.3, 50.6);
+        let current = frame(&camera, here, Some(walker));
+        // In the neighbours the walker is elsewhere (out of the ROI).
+        let a = frame(&camera, before, Some(Vec2::new(10.0, 10.0)));
+        let b = frame(&camera, after, None);
+        let views = [
+            View {
+                pixels: &a,
+                pose: before,
+            },
+            View {
+                pixels: &b,
+                pose: after,
+            },
+        ];
+        let mut refiner = Refiner::default();
+        let refined = refiner
+            .refine(
+                &camera,
+                View {
+                    pixels: &current,
+                    pose: here,
+                },
+                &views,
+                Vec2::new(46.0, 51.0),
+                &RefineParams::default(),
+            )
+            .expect("refined");
+        assert!(
+            refined.position_px.distance(walker) < 0.1,
+            "{:?} vs {walker:?}",
+            refined.position_px
+        );
+        assert!(refined.contrast_to_noise > 10.0);
+    }
+
+    #[test]
+    fn nothing_standing_out_or_a_roi_off_the_frame_gives_none() {
+        let camera = CameraModel::centred(96, 96, 0.000634).unwrap();
+        let here = Pose2::new(0.0, 0.0, 0.0);
+        let floor = frame(&camera, here, None);
+        let views = [View {
+            pixels: &floor,
+            pose: here,
+        }];
+        let mut refiner = Refiner::default();
+        let params = RefineParams::default();
+        assert!(refiner
+            .refine(
+                &camera,
+                View {
+                    pixels: &floor,
+                    pose: here
+                },
+                &views,
+                Vec2::new(48.0, 48.0),
+                &params
+            )
+            .is_none());
+        assert!(refiner
+            .refine(
+                &camera,
+                View {
+                    pixels: &floor,
+                    pose: here
+                },
+                &views,
+                Vec2::new(5.0, 48.0),
+                &params
+            )
+            .is_none());
+    }
+}
