@@ -28,4 +28,7 @@ echo "== firmware: end to end in simavr, driven by the Rust driver =="
 cd "$here/.."
 WALKERTRACK_REQUIRE_SIMAVR=1 cargo test -p walkertrack-motor --test simavr --locked -- --nocapture
 
+echo "== hardware in the loop: the tracker, the driver, the firmware in simavr, the simulator =="
+WALKERTRACK_REQUIRE_SIMAVR=1 cargo test -p walkertrack-experiment --test hil --locked -- --nocapture --test-threads 1
+
 echo "== firmware: CI passed =="

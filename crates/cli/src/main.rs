@@ -2,11 +2,13 @@
 //! in its own module and only parses, calls the libraries and reports.
 
 mod analyze;
+mod demo;
 mod inspect;
 mod output;
 mod reconstruct;
 mod sim_frames;
 mod simulate;
+mod validate;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -26,6 +28,10 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// One whole simulated experiment, end to end, and its report (DIR/report.html): start here.
+    Demo(demo::Args),
+    /// The paper's validation: one generated trajectory tracked N times, compared with numbers.
+    Validate(validate::Args),
     /// Run the closed loop in the simulator: track the walker, keep it in view.
     Simulate(simulate::Args),
     /// Reconstruct the walker's trajectory on the ground from a recording (or footage).
@@ -72,6 +78,8 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::SimFrames(args) => sim_frames::run(&args),
+        Command::Demo(args) => demo::run(&args),
+        Command::Validate(args) => validate::run(&args),
         Command::Simulate(args) => simulate::run(&args),
         Command::Inspect(args) => inspect::run(&args),
         Command::Analyze(args) => analyze::run(&args),

@@ -61,7 +61,11 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         Camera::Mvo => CameraSource::Mvo,
         Camera::Fused => CameraSource::Fused,
     };
-    let mut params = ReconstructParams { camera, threads: args.threads, ..ReconstructParams::default() };
+    let mut params = ReconstructParams {
+        camera,
+        threads: args.threads,
+        ..ReconstructParams::default()
+    };
     params.refine.enabled = !args.no_refine;
     let is_recording = args.input.is_file()
         && std::fs::File::open(&args.input)
@@ -95,7 +99,11 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     }
     // The refinement reads every frame a second time.
     let passes = 1 + u64::from(params.refine.enabled);
-    let bar = progress_bar(!args.quiet, passes * recording.frame_count() as u64, "reconstructing");
+    let bar = progress_bar(
+        !args.quiet,
+        passes * recording.frame_count() as u64,
+        "reconstructing",
+    );
     let reconstruction = reconstruct::reconstruct(&recording, &params, &corrections, &|n| bar.inc(n))
         .with_context(|| format!("cannot reconstruct {}", recording_path.display()))?;
     bar.finish_and_clear();

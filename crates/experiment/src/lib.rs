@@ -1,11 +1,18 @@
 //! Whole experiments put together from the libraries: the closed loop in
-//! the simulator with its recording (`simulate`); later, the demo and the
-//! paper's validation. The binary parses arguments and calls these; tests
-//! call them directly.
+//! the simulator with its recording (`simulate`), the demo (`demo`: tracked,
+//! recorded, reconstructed, analysed, reported), the paper's validation
+//! (`validate`), and the robot's real-time loop with safe start and stop
+//! (`robot_run`), in the loop with the motor board's firmware (`hil`). The
+//! binary parses arguments and calls these; tests call them directly.
 
+pub mod demo;
 mod error;
+pub mod hil;
 pub mod output;
+mod report;
+pub mod robot_run;
 pub mod simulate;
+pub mod validate;
 
 pub use error::ExperimentError;
 pub use output::prepare_dir;

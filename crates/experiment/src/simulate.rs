@@ -243,7 +243,7 @@ pub fn simulate(
 pub const RECORDING_FILE: &str = "recording.mcap";
 
 /// What a recording needs to be processed alone.
-fn run_metadata(
+pub fn run_metadata(
     scenario: &sim::Scenario,
     params: &TrackerParams,
     setup: &RobotSetup,
@@ -266,6 +266,24 @@ fn run_metadata(
     })
 }
 
+/// The simulator's truth of a frame as the recording stores it.
+pub fn truth_record(truth: &sim::FrameTruth) -> recording::TruthRecord {
+    recording::TruthRecord {
+        frame: truth.frame,
+        time_s: truth.time_s,
+        walker: recording::PoseRecord {
+            x: truth.walker.position.x,
+            y: truth.walker.position.y,
+            theta: truth.walker.heading_rad,
+        },
+        walker_moving: truth.walker.moving,
+        robot: truth.robot.into(),
+        camera: truth.camera.into(),
+        walker_u_px: truth.walker_px.x,
+        walker_v_px: truth.walker_px.y,
+    }
+}
+
 /// One frame of the loop into the recording: pixels, ticks, decision,
 /// command and, in simulation, the truth.
 fn record_step(
@@ -279,20 +297,7 @@ fn record_step(
     writer.write_tracker(&recording::TrackerState::from(record))?;
     writer.write_command(recording::CommandRecord::new(record.now_s, record.command))?;
     if let Some(truth) = truth {
-        writer.write_truth(&recording::TruthRecord {
-            frame: truth.frame,
-            time_s: truth.time_s,
-            walker: recording::PoseRecord {
-                x: truth.walker.position.x,
-                y: truth.walker.position.y,
-                theta: truth.walker.heading_rad,
-            },
-            walker_moving: truth.walker.moving,
-            robot: truth.robot.into(),
-            camera: truth.camera.into(),
-            walker_u_px: truth.walker_px.x,
-            walker_v_px: truth.walker_px.y,
-        })?;
+        writer.write_truth(&truth_record(truth))?;
     }
     Ok(())
 }

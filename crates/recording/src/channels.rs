@@ -84,8 +84,14 @@ pub const TRUTH_WALKER: ChannelSpec = ChannelSpec {
     message_encoding: "protobuf",
 };
 
+pub const EVENTS: ChannelSpec = json_channel(
+    "/events",
+    "walkertrack.Event",
+    br#"{"title":"walkertrack.Event","description":"Something that happened to the run: start, stop and why, faults","type":"object","properties":{"time_s":{"type":"number"},"kind":{"type":"string"},"message":{"type":"string"}}}"#,
+);
+
 /// Every channel, in the order the writer adds them.
-pub const ALL: [ChannelSpec; 9] = [
+pub const ALL: [ChannelSpec; 10] = [
     IMAGE,
     FRAME_INFO,
     ENCODERS,
@@ -95,6 +101,7 @@ pub const ALL: [ChannelSpec; 9] = [
     TRACKER,
     TRUTH,
     TRUTH_WALKER,
+    EVENTS,
 ];
 
 const fn json_channel(topic: &'static str, schema_name: &'static str, schema: &'static [u8]) -> ChannelSpec {

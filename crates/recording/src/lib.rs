@@ -25,8 +25,8 @@ pub use channels::METADATA_NAME;
 pub use error::RecordingError;
 pub use inspect::{Gap, Inspection};
 pub use messages::{
-    Calibration, CommandRecord, DetectionRecord, EncoderRecord, FrameInfo, PoseRecord, RoiRecord,
-    RunMetadata, TrackerState, TruthRecord, FORMAT_VERSION,
+    Calibration, CommandRecord, DetectionRecord, EncoderRecord, EventRecord, FrameInfo, PoseRecord,
+    RoiRecord, RunMetadata, TrackerState, TruthRecord, FORMAT_VERSION,
 };
 pub use reader::{ChannelInfo, ChunkSpan, FrameReader, Frames, RecordedFrame, Recording, Recovery};
 pub use writer::{time_ns, RecordingWriter, Sink, WriteSummary, WriterOptions};

@@ -294,3 +294,13 @@ pub struct RunMetadata {
     /// The robot's starting pose in the arena, if known.
     pub start_pose: Option<PoseRecord>,
 }
+
+/// `/events`: something that happened to the run (armed, stopped and why,
+/// a fault), so a recording tells its own story.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct EventRecord {
+    pub time_s: f64,
+    /// A short machine-readable name: `armed`, `stop`, `camera_failure`, ...
+    pub kind: String,
+    pub message: String,
+}

@@ -20,8 +20,8 @@ use robot::EncoderReading;
 
 use crate::channels::{self, METADATA_NAME};
 use crate::messages::{
-    Calibration, CommandRecord, EncoderRecord, FrameInfo, PoseRecord, RunMetadata, TrackerState, TruthRecord,
-    FORMAT_VERSION,
+    Calibration, CommandRecord, EncoderRecord, EventRecord, FrameInfo, PoseRecord, RunMetadata, TrackerState,
+    TruthRecord, FORMAT_VERSION,
 };
 use crate::scan::{scan, ChunkEntry};
 use crate::{protobuf, RecordingError};
@@ -73,6 +73,9 @@ pub struct RecordedFrame {
     pub commands: Vec<CommandRecord>,
     pub tracker: Option<TrackerState>,
     pub truth: Option<TruthRecord>,
+    /// Events recorded since the previous frame (or, for the last frame,
+    /// also those after it).
+    pub events: Vec<EventRecord>,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -83,6 +86,7 @@ enum Kind {
     Command,
     Tracker,
     Truth,
+    Event,
     Other,
 }
 
@@ -270,6 +274,7 @@ impl Recording {
             t if t == channels::COMMAND.topic => Kind::Command,
             t if t == channels::TRACKER.topic => Kind::Tracker,
             t if t == channels::TRUTH.topic => Kind::Truth,
+            t if t == channels::EVENTS.topic => Kind::Event,
             _ => Kind::Other,
         };
         self.channels
@@ -339,6 +344,7 @@ impl FrameReader<'_> {
         let kinds = recording.kinds();
         let mut pending_encoders = Vec::new();
         let mut pending_commands = Vec::new();
+        let mut pending_events = Vec::new();
         for record in records {
             let record = record.map_err(|reason| bad(first + self.cached.len(), "chunk", reason))?;
             let Record::Message { header, data } = record else {
@@ -363,6 +369,7 @@ impl FrameReader<'_> {
                         commands: std::mem::take(&mut pending_commands),
                         tracker: None,
                         truth: None,
+                        events: std::mem::take(&mut pending_events),
                     });
                 }
                 Kind::FrameInfo => {
@@ -398,6 +405,13 @@ impl FrameReader<'_> {
                     let truth: TruthRecord = serde_json::from_slice(&data).map_err(json_error)?;
                     if let Some(current) = self.cached.last_mut() {
                         current.truth = Some(truth);
+                    }
+                }
+                Kind::Event => {
+                    let event: EventRecord = serde_json::from_slice(&data).map_err(json_error)?;
+                    match self.cached.last_mut() {
+                        Some(current) => current.events.push(event),
+                        None => pending_events.push(event),
                     }
                 }
                 Kind::Other => {}

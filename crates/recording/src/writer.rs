@@ -28,7 +28,9 @@ use mcap::{McapError, WriteOptions};
 use robot::EncoderReading;
 
 use crate::channels::{self, ChannelSpec, CAMERA_FRAME, ODOM_FRAME, ROBOT_FRAME};
-use crate::messages::{CommandRecord, EncoderRecord, FrameInfo, RunMetadata, TrackerState, TruthRecord};
+use crate::messages::{
+    CommandRecord, EncoderRecord, EventRecord, FrameInfo, RunMetadata, TrackerState, TruthRecord,
+};
 use crate::{protobuf, RecordingError};
 
 /// How the writer cuts and compresses.
@@ -121,6 +123,7 @@ struct ChannelIds {
     tracker: u16,
     truth: u16,
     truth_walker: u16,
+    events: u16,
 }
 
 /// Writes one recording. Dropping it without [`finish`](Self::finish)
@@ -214,6 +217,7 @@ impl<S: Sink> RecordingWriter<S> {
                 tracker: add(&channels::TRACKER)?,
                 truth: add(&channels::TRUTH)?,
                 truth_walker: add(&channels::TRUTH_WALKER)?,
+                events: add(&channels::EVENTS)?,
             })
         })()
         .map_err(|e| write_error(&path_buf, 0, e))?;
@@ -338,6 +342,13 @@ impl<S: Sink> RecordingWriter<S> {
         protobuf::encode_pose_in_frame(&mut self.buffer, t_ns, ODOM_FRAME, truth.walker.into());
         let sequence = self.next_sequence(8);
         self.put(self.ids.truth_walker, sequence, t_ns, t_ns)
+    }
+
+    /// An event of the run. The chunk holding it is closed at once, so the
+    /// event reaches the file even if the run dies next.
+    pub fn write_event(&mut self, event: &EventRecord) -> Result<(), RecordingError> {
+        self.put_json(self.ids.events, 9, time_ns(event.time_s), event)?;
+        self.close_chunk()
     }
 
     /// Closes the last chunk and writes the summary and footer.

@@ -18,6 +18,8 @@
 //! The systematic errors make odometry drift the way a real robot's does
 //! (UMBmark's type A and B errors); the slip adds the random part.
 
+use std::collections::VecDeque;
+
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
@@ -114,6 +116,9 @@ pub struct RobotPhysics {
     rng: ChaCha8Rng,
     /// Time not yet integrated because it was shorter than a step.
     time_s: f64,
+    /// Wheel angles over time from outside (hardware in the loop: the motor
+    /// board's encoders), replacing the motor model when set.
+    external: Option<VecDeque<(f64, [f64; 2])>>,
 }
 
 /// Index of the right and left wheel in the arrays.
@@ -144,7 +149,45 @@ impl RobotPhysics {
             slip: [0.0; 2],
             rng: stream_rng(seed, Stream::Slip),
             time_s: 0.0,
+            external: None,
         })
+    }
+
+    /// From now on the wheels turn as [`push_wheel_angles`](Self::push_wheel_angles)
+    /// says (hardware in the loop), not as the motor model would; commands
+    /// are ignored. The wheels' true radii, separation and slip still turn
+    /// their angles into motion on the ground.
+    pub fn drive_externally(&mut self) {
+        self.external = Some(VecDeque::from([(self.time_s, self.angle_rad)]));
+    }
+
+    /// The wheels' angles at `time_s` (radians, counter-clockwise as the
+    /// encoders count), for external driving; older samples than the last
+    /// are ignored. Between samples the angles are interpolated linearly;
+    /// past the last one they hold (the wheels wait for news).
+    pub fn push_wheel_angles(&mut self, time_s: f64, right_rad: f64, left_rad: f64) {
+        if let Some(samples) = &mut self.external {
+            if samples.back().is_none_or(|(t, _)| time_s > *t) {
+                samples.push_back((time_s, [right_rad, left_rad]));
+            }
+            // What is more than a second behind the integration is done with.
+            while samples.len() > 2 && samples[1].0 < self.time_s - 1.0 {
+                samples.pop_front();
+            }
+        }
+    }
+
+    fn external_angles_at(samples: &VecDeque<(f64, [f64; 2])>, time_s: f64) -> Option<[f64; 2]> {
+        let after = samples.iter().position(|(t, _)| *t >= time_s);
+        match after {
+            None => samples.back().map(|(_, a)| *a),
+            Some(0) => samples.front().map(|(_, a)| *a),
+            Some(i) => {
+                let ((t0, a0), (t1, a1)) = (samples[i - 1], samples[i]);
+                let f = (time_s - t0) / (t1 - t0);
+                Some([a0[R] + f * (a1[R] - a0[R]), a0[L] + f * (a1[L] - a0[L])])
+            }
+        }
     }
 
     /// Sets the motors' targets (rim speeds for the nominal wheel radius).
@@ -193,10 +236,23 @@ impl RobotPhysics {
         let corr = self.params.slip_correlation_s;
         let slip_kick = self.params.slip_sigma * (2.0 * dt / corr).sqrt();
         let mut ground = [0.0; 2];
+        let external = self
+            .external
+            .as_ref()
+            .and_then(|samples| Self::external_angles_at(samples, self.time_s + dt));
         for w in [R, L] {
-            let before = self.rate_rad_s[w];
-            self.rate_rad_s[w] += lag * (self.target_rad_s[w] - self.rate_rad_s[w]);
-            let dphi = 0.5 * (before + self.rate_rad_s[w]) * dt;
+            let dphi = match external {
+                Some(angles) => {
+                    let dphi = angles[w] - self.angle_rad[w];
+                    self.rate_rad_s[w] = dphi / dt;
+                    dphi
+                }
+                None => {
+                    let before = self.rate_rad_s[w];
+                    self.rate_rad_s[w] += lag * (self.target_rad_s[w] - self.rate_rad_s[w]);
+                    0.5 * (before + self.rate_rad_s[w]) * dt
+                }
+            };
             self.angle_rad[w] += dphi;
             let n: f64 = self.rng.sample(StandardNormal);
             self.slip[w] += -self.slip[w] * dt / corr + slip_kick * n;
@@ -256,6 +312,29 @@ mod tests {
         p.advance_to(10.0);
         // The right wheel is larger: the robot veers left.
         assert!(p.pose().theta > 0.01, "{:?}", p.pose());
+    }
+
+    #[test]
+    fn external_wheel_angles_drive_the_robot() {
+        let drive = DiffDrive::default();
+        let mut p = RobotPhysics::new(drive, &ideal(), Pose2::IDENTITY, 1).unwrap();
+        p.drive_externally();
+        // One full turn of both wheels over a second, in two samples.
+        let turn = 2.0 * std::f64::consts::PI;
+        p.push_wheel_angles(0.5, 0.5 * turn, 0.5 * turn);
+        p.push_wheel_angles(1.0, turn, turn);
+        p.set_command(WheelSpeeds {
+            right_m_s: -1.0,
+            left_m_s: 1.0,
+        });
+        p.advance_to(1.5);
+        let want = turn * drive.wheel_radius_m;
+        assert!(
+            (p.pose().x - want).abs() < 1e-9 && p.pose().theta.abs() < 1e-12,
+            "{:?}",
+            p.pose()
+        );
+        assert_eq!(p.encoder_counts().right, 360);
     }
 
     #[test]

@@ -150,6 +150,28 @@ impl Simulator {
         self.cache.blocks_generated()
     }
 
+    /// Hardware in the loop: the robot's wheels turn as the pushed angles say
+    /// (`RobotPhysics::drive_externally`) instead of by the motor model;
+    /// `Drive::command` is then ignored.
+    pub fn drive_wheels_externally(&mut self) {
+        self.physics.drive_externally();
+        self.pending_commands.clear();
+    }
+
+    /// The wheels' angles (radians) at `time_s`, for external driving.
+    pub fn push_wheel_angles(&mut self, time_s: f64, right_rad: f64, left_rad: f64) {
+        self.physics.push_wheel_angles(time_s, right_rad, left_rad);
+    }
+
+    /// When the next frame becomes available, seconds: the time to wait for.
+    pub fn next_frame_available_s(&self) -> f64 {
+        if let Some(frame) = self.ready.front() {
+            return frame.available_s;
+        }
+        let index = self.exposing.map_or(self.next_capture, |(k, _)| k);
+        self.capture_time(index) + self.scenario.sensor.delay_s
+    }
+
     fn capture_time(&self, index: u64) -> f64 {
         index as f64 * self.frame_interval_s
     }

@@ -1,0 +1,59 @@
+//! `walkertrack demo [--out DIR]`: one whole simulated experiment, end to
+//! end (closed-loop tracking and recording, reconstruction, analysis,
+//! figures), and `DIR/report.html`, the page to read first.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use experiment::demo::{demo, DemoParams};
+
+#[derive(clap::Args)]
+pub struct Args {
+    #[arg(long, value_name = "DIR", default_value = "walkertrack-demo")]
+    out: PathBuf,
+    #[arg(long, default_value_t = DemoParams::default().seed)]
+    seed: u64,
+    /// Simulated seconds.
+    #[arg(long, default_value_t = DemoParams::default().duration_s)]
+    duration: f64,
+    /// Worker threads for the reconstruction (default: every core).
+    #[arg(long, default_value_t = 0)]
+    threads: usize,
+    /// Replace the files of an existing, non-empty --out folder.
+    #[arg(long)]
+    overwrite: bool,
+    /// No progress bars.
+    #[arg(long)]
+    quiet: bool,
+}
+
+pub fn run(args: &Args) -> anyhow::Result<()> {
+    let params = DemoParams {
+        seed: args.seed,
+        duration_s: args.duration,
+        threads: args.threads,
+        overwrite: args.overwrite,
+        progress: !args.quiet,
+        ..DemoParams::default()
+    };
+    let started = Instant::now();
+    let s = demo(&params, &args.out)?;
+    eprintln!(
+        "walkertrack: {:.0} s of the {} scenario: {} frames, {} lost; walker {:.2} m, error (RMS) RO {:.2} mm, MVO {:.2} mm, fused {:.2} mm; \
+         gamma {:.2} ± {:.2} ({}); {:.1} s",
+        s.duration_s,
+        s.scenario,
+        s.frames,
+        s.lost_frames,
+        s.walker_path_m,
+        s.ate_m.ro * 1e3,
+        s.ate_m.mvo * 1e3,
+        s.ate_m.fused * 1e3,
+        s.gamma,
+        s.gamma_stderr,
+        s.regime,
+        started.elapsed().as_secs_f64()
+    );
+    eprintln!("walkertrack: report: {}", args.out.join("report.html").display());
+    Ok(())
+}

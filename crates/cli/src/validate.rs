@@ -1,0 +1,91 @@
+//! `walkertrack validate --scenario NAME [--runs N] [--seed S] --out DIR`:
+//! the paper's validation (§V.A) with numbers. One walker trajectory is
+//! generated, tracked N times from different starting headings, each run
+//! reconstructed and compared with it; writes `validation.json`, the
+//! figures and `report.html`.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use experiment::validate::{validate, ValidateParams};
+
+use crate::ScenarioChoice;
+
+#[derive(clap::Args)]
+pub struct Args {
+    /// Scenario: lcd, atta, isopod, homogeneous, or replay:FILE.
+    #[arg(long)]
+    scenario: String,
+    /// How many times the generated trajectory is tracked.
+    #[arg(long, default_value_t = ValidateParams::default().runs)]
+    runs: usize,
+    /// Seed of the generated walker; run k's world is seeded SEED + k.
+    #[arg(long, default_value_t = ValidateParams::default().seed)]
+    seed: u64,
+    /// Simulated seconds (default: the scenario's).
+    #[arg(long)]
+    duration: Option<f64>,
+    /// TOML file overriding the scenario's keys, and the tracker's under [tracker].
+    #[arg(long, value_name = "FILE")]
+    config: Option<PathBuf>,
+    /// Step (m) of the rediscretisation before turning angles (default: the
+    /// virtual walker's step, else 5 mm).
+    #[arg(long, value_name = "M")]
+    turn_step: Option<f64>,
+    /// Runs in parallel (default: one per core).
+    #[arg(long, default_value_t = 0)]
+    threads: usize,
+    /// Keep each run's recording.mcap (large: about 190 kB a frame).
+    #[arg(long)]
+    keep_recordings: bool,
+    #[arg(long, value_name = "DIR")]
+    out: PathBuf,
+    /// Replace the files of an existing, non-empty --out folder.
+    #[arg(long)]
+    overwrite: bool,
+    /// No progress bar.
+    #[arg(long)]
+    quiet: bool,
+}
+
+pub fn run(args: &Args) -> anyhow::Result<()> {
+    let choice = ScenarioChoice {
+        name: args.scenario.clone(),
+        config: args.config.clone(),
+        seed: Some(args.seed),
+    };
+    let mut scenario = choice.load()?;
+    if let Some(duration) = args.duration {
+        scenario.duration_s = duration;
+        scenario.validate()?;
+    }
+    let tracker = experiment::tracker_params(&scenario, args.config.as_deref())?;
+    let params = ValidateParams {
+        runs: args.runs,
+        seed: args.seed,
+        threads: args.threads,
+        turn_step_m: args.turn_step,
+        keep_recordings: args.keep_recordings,
+        overwrite: args.overwrite,
+        progress: !args.quiet,
+        ..ValidateParams::default()
+    };
+    let started = Instant::now();
+    let v = validate(&scenario, &tracker, &params, &args.out)?;
+    let a = &v.aggregate;
+    eprintln!(
+        "walkertrack: {} runs of {}: {} passed; lost frames {}, fused ATE mean {:.3} mm max {:.3} mm, \
+         max |gamma diff| {:.4}, max turn JS {:.4}; {:.0} s",
+        a.runs,
+        v.scenario,
+        a.runs_passed,
+        a.lost_frames_total,
+        a.ate_mean_m.fused * 1e3,
+        a.ate_max_m.fused * 1e3,
+        a.gamma_difference_max,
+        a.turn_hist_distance_max,
+        started.elapsed().as_secs_f64()
+    );
+    eprintln!("walkertrack: report: {}", args.out.join("report.html").display());
+    Ok(())
+}

@@ -1,0 +1,546 @@
+//! The demo: one whole simulated experiment, end to end, and the one-page
+//! report a biologist reads (`walkertrack demo`). The closed loop tracks
+//! and records the ant; the recording is reconstructed (the walker put on
+//! the ground with wheel odometry, visual odometry and both fused); the
+//! fused trajectory is analysed; the figures and `report.html` are written.
+//!
+//! Also owns what the demo and the validation share: [`track`] (one run
+//! recorded and reconstructed, the walker under each camera source, their
+//! errors against the truth) and [`PipelineError`].
+
+use std::path::{Path, PathBuf};
+
+use analysis::{plot, AnalysisError, AnalysisParams, Report, Trajectory};
+use geometry::{Pose2, Vec2};
+use reconstruct::{
+    output, reconstruct_file, walker_on_ground, Corrections, FrameResult, ReconstructParams, Reconstruction,
+};
+use serde::Serialize;
+use tracker::TrackerParams;
+
+use crate::report::Page;
+use crate::{simulate, ExperimentError, Start, RECORDING_FILE};
+
+/// What stops the demo or a validation: everything an experiment can fail
+/// on, and the analysis of its trajectories.
+#[derive(Debug, thiserror::Error)]
+pub enum PipelineError {
+    #[error(transparent)]
+    Experiment(#[from] ExperimentError),
+    #[error("analysing the trajectory: {0}")]
+    Analysis(#[from] AnalysisError),
+    #[error("{what}: {message}")]
+    Invalid { what: &'static str, message: String },
+}
+
+impl From<reconstruct::ReconstructError> for PipelineError {
+    fn from(e: reconstruct::ReconstructError) -> Self {
+        Self::Experiment(e.into())
+    }
+}
+
+impl From<sim::SimError> for PipelineError {
+    fn from(e: sim::SimError) -> Self {
+        Self::Experiment(e.into())
+    }
+}
+
+/// One figure per camera source: wheel odometry, visual odometry, fused.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct BySource {
+    pub ro: f64,
+    pub mvo: f64,
+    pub fused: f64,
+}
+
+/// The walker's reconstructed positions under each camera source, per frame
+/// (`None` where it was not found), in the reconstruction's frame.
+#[derive(Debug, Clone)]
+pub struct WalkerTracks {
+    pub ro: Vec<Option<Vec2>>,
+    pub mvo: Vec<Option<Vec2>>,
+    pub fused: Vec<Option<Vec2>>,
+}
+
+/// One run recorded and reconstructed.
+#[derive(Debug)]
+pub struct Tracked {
+    pub simulation: crate::Summary,
+    pub reconstruction: Reconstruction,
+    pub walker: WalkerTracks,
+    /// The true walker per frame, in the same frame as the reconstruction.
+    pub truth: Vec<Option<Vec2>>,
+    /// Walker RMS error against the truth, metres.
+    pub ate_m: BySource,
+    /// Camera drift: final position error over path, percent.
+    pub drift_percent: BySource,
+}
+
+/// Runs the closed loop into `dir` (`recording.mcap`, `log.csv`), then
+/// reconstructs the recording with `threads` workers (0: every core) and
+/// puts the walker on the ground with each camera source.
+pub fn track(
+    scenario: &sim::Scenario,
+    tracker: &TrackerParams,
+    dir: &Path,
+    overwrite: bool,
+    threads: usize,
+    progress: bool,
+) -> Result<Tracked, PipelineError> {
+    let simulation = simulate(scenario, tracker, Start::Centre, Some(dir), overwrite, progress)?;
+    let bar = progress.then(|| frames_bar(simulation.frames, "reconstructing"));
+    let tick = |n: u64| {
+        if let Some(bar) = &bar {
+            bar.inc(n);
+        }
+    };
+    let params = ReconstructParams {
+        threads,
+        ..ReconstructParams::default()
+    };
+    let reconstruction =
+        reconstruct_file(&dir.join(RECORDING_FILE), &params, &Corrections::default(), &tick)?;
+    if let Some(bar) = bar {
+        bar.finish_and_clear();
+    }
+    let frames = &reconstruction.frames;
+    let pixels: Vec<Option<Vec2>> = frames.iter().map(|r| r.walker_px).collect();
+    let compose = |pick: &dyn Fn(&FrameResult) -> Pose2| {
+        let poses: Vec<Pose2> = frames.iter().map(pick).collect();
+        walker_on_ground(&reconstruction.camera_model, &poses, &pixels)
+    };
+    // Without encoder data the RO track is the fused one, as the pipeline does.
+    let walker = WalkerTracks {
+        ro: compose(&|r| r.camera_ro.unwrap_or(r.camera_fused.pose)),
+        mvo: compose(&|r| r.camera_mvo),
+        fused: frames.iter().map(|r| r.walker_m).collect(),
+    };
+    let truth: Vec<Option<Vec2>> = frames.iter().map(|r| r.truth_walker_m).collect();
+    let ate_m = BySource {
+        ro: rms_error(&walker.ro, &truth),
+        mvo: rms_error(&walker.mvo, &truth),
+        fused: rms_error(&walker.fused, &truth),
+    };
+    let s = &reconstruction.summary;
+    let drift = |e: Option<reconstruct::CameraErrors>| e.map_or(f64::NAN, |e| e.drift_percent);
+    let drift_percent = BySource {
+        ro: drift(s.camera_ro),
+        mvo: drift(s.camera_mvo),
+        fused: drift(s.camera_fused),
+    };
+    Ok(Tracked {
+        simulation,
+        reconstruction,
+        walker,
+        truth,
+        ate_m,
+        drift_percent,
+    })
+}
+
+/// A progress bar over frames, for the reconstruction's pass.
+fn frames_bar(frames: u64, what: &str) -> indicatif::ProgressBar {
+    let bar = indicatif::ProgressBar::new(frames);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(&format!(
+            "{{elapsed_precise}} [{{bar:40}}] {{pos}}/{{len}} frames {what} ({{per_sec}}, {{eta}})"
+        ))
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    bar
+}
+
+/// RMS distance over the frames that have both positions; NaN if none has.
+pub fn rms_error(estimate: &[Option<Vec2>], truth: &[Option<Vec2>]) -> f64 {
+    let (sum, n) = estimate
+        .iter()
+        .zip(truth)
+        .filter_map(|(e, t)| Some(e.as_ref()?.distance(*t.as_ref()?)))
+        .fold((0.0, 0usize), |(s, n), d| (s + d * d, n + 1));
+    if n == 0 {
+        f64::NAN
+    } else {
+        (sum / n as f64).sqrt()
+    }
+}
+
+/// The positioned frames of `positions` as an analysis trajectory.
+pub fn trajectory(
+    name: &str,
+    frames: &[FrameResult],
+    positions: &[Option<Vec2>],
+) -> Result<Trajectory, PipelineError> {
+    let (t_s, xy_m): (Vec<f64>, Vec<[f64; 2]>) = frames
+        .iter()
+        .zip(positions)
+        .filter_map(|(r, p)| p.map(|p| (r.time_s, [p.x, p.y])))
+        .unzip();
+    if t_s.len() < 3 {
+        return Err(PipelineError::Invalid {
+            what: "trajectory",
+            message: format!("`{name}` has {} positions; the analysis needs more", t_s.len()),
+        });
+    }
+    Ok(Trajectory::new(name, t_s, xy_m)?)
+}
+
+/// Points of the positioned frames, for plots.
+pub fn points(positions: &[Option<Vec2>]) -> Vec<[f64; 2]> {
+    positions.iter().flatten().map(|p| [p.x, p.y]).collect()
+}
+
+/// The demo's parameters.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DemoParams {
+    /// A scenario preset name (or `replay:FILE`).
+    pub scenario: String,
+    pub seed: u64,
+    /// Simulated seconds: five minutes, about 5 m of track and a gamma
+    /// fitted over two decades of lag, done in about 25 s (release, two
+    /// cores) with a 1.5 GB recording; 600 s is the paper's whole run.
+    pub duration_s: f64,
+    /// Turns are measured between steps of this length (m), so that pixel
+    /// jitter and pauses make no turns: half an ant's body.
+    pub turn_step_m: f64,
+    /// Reconstruction threads; 0: every core.
+    pub threads: usize,
+    pub overwrite: bool,
+    pub progress: bool,
+}
+
+impl Default for DemoParams {
+    fn default() -> Self {
+        Self {
+            scenario: "atta".to_string(),
+            seed: 1,
+            duration_s: 300.0,
+            turn_step_m: 0.005,
+            threads: 0,
+            overwrite: false,
+            progress: false,
+        }
+    }
+}
+
+/// The demo's figures (`demo.json`).
+#[derive(Debug, Clone, Serialize)]
+pub struct DemoSummary {
+    pub scenario: String,
+    pub walker_model: String,
+    pub seed: u64,
+    pub software_version: String,
+    pub duration_s: f64,
+    pub fps: f64,
+    pub frames: u64,
+    /// Frames where the walker was out of view or the tracker did not see it.
+    pub lost_frames: u64,
+    /// Frames the reconstruction found no walker in.
+    pub missing_frames: usize,
+    pub doubtful_frames: usize,
+    /// The true walker's path, metres.
+    pub walker_path_m: f64,
+    /// The reconstructed (fused) walker's path, metres.
+    pub reconstructed_path_m: f64,
+    pub net_displacement_m: f64,
+    pub robot_path_m: f64,
+    pub max_offcentre_px: f64,
+    /// Walker RMS error against the truth, metres.
+    pub ate_m: BySource,
+    pub camera_drift_percent: BySource,
+    pub gamma: f64,
+    pub gamma_stderr: f64,
+    pub regime: String,
+    pub gamma_lag_range_s: [f64; 2],
+    /// Gamma of the true trajectory, same analysis.
+    pub gamma_true: f64,
+    pub speed_mean_m_s: f64,
+    pub turn_step_m: f64,
+    pub turns: usize,
+    pub mean_turn_rad: f64,
+    pub left_fraction: f64,
+    pub turn_sign_test_p: f64,
+}
+
+/// Runs the demo into `out` and returns its figures. Writes the run's
+/// files (`recording.mcap`, `log.csv`, the reconstruction's four files,
+/// `analysis.json`, `demo.json`), `figures/` and `report.html`.
+pub fn demo(params: &DemoParams, out: &Path) -> Result<DemoSummary, PipelineError> {
+    let mut scenario = sim::Scenario::named(&params.scenario)?;
+    scenario.seed = params.seed;
+    scenario.duration_s = params.duration_s;
+    scenario.validate()?;
+    let tracker = crate::tracker_params(&scenario, None)?;
+    let tracked = track(
+        &scenario,
+        &tracker,
+        out,
+        params.overwrite,
+        params.threads,
+        params.progress,
+    )?;
+    let r = &tracked.reconstruction;
+    output::write_all(r, out, &scenario.name)?;
+
+    let analysis_params = AnalysisParams {
+        turn_step_m: Some(params.turn_step_m),
+        ..AnalysisParams::default()
+    };
+    let fused = trajectory("reconstructed", &r.frames, &tracked.walker.fused)?;
+    let report = analysis::analyze(std::slice::from_ref(&fused), &analysis_params)?;
+    let truth = trajectory("truth", &r.frames, &tracked.truth)?;
+    let truth_report = analysis::analyze(std::slice::from_ref(&truth), &analysis_params)?;
+    write_json(&out.join("analysis.json"), &report)?;
+
+    let sim = &tracked.simulation;
+    let summary = DemoSummary {
+        scenario: scenario.name.clone(),
+        walker_model: scenario.walker.model_name().to_string(),
+        seed: scenario.seed,
+        software_version: env!("CARGO_PKG_VERSION").to_string(),
+        duration_s: scenario.duration_s,
+        fps: scenario.fps,
+        frames: sim.frames,
+        lost_frames: sim.lost_frames,
+        missing_frames: r.summary.missing_frames,
+        doubtful_frames: r.summary.doubtful_frames,
+        walker_path_m: sim.walker_path_m,
+        reconstructed_path_m: r.summary.walker_path_m,
+        net_displacement_m: report.net_displacement_m,
+        robot_path_m: sim.robot_path_m,
+        max_offcentre_px: sim.max_offcentre_px,
+        ate_m: tracked.ate_m,
+        camera_drift_percent: tracked.drift_percent,
+        gamma: report.gamma,
+        gamma_stderr: report.gamma_stderr,
+        regime: report.regime.label().to_string(),
+        gamma_lag_range_s: report.gamma_fit.lag_range_s,
+        gamma_true: truth_report.gamma,
+        speed_mean_m_s: report.speed_mean_m_s,
+        turn_step_m: params.turn_step_m,
+        turns: report.turn_symmetry.n,
+        mean_turn_rad: report.mean_turn_rad,
+        left_fraction: report.turn_symmetry.left_fraction,
+        turn_sign_test_p: report.turn_symmetry.sign_test_p,
+    };
+    write_json(&out.join("demo.json"), &summary)?;
+    let figures = demo_figures(&out.join("figures"), &tracked, &report, &truth_report)?;
+    demo_page(&summary, &figures)?.write(&out.join("report.html"))?;
+    Ok(summary)
+}
+
+/// Serialises `value` as pretty JSON into `path`.
+pub fn write_json(path: &Path, value: &impl Serialize) -> Result<(), ExperimentError> {
+    let text = serde_json::to_string_pretty(value).map_err(|e| ExperimentError::Io {
+        path: path.to_path_buf(),
+        action: "serialising",
+        source: e.into(),
+    })?;
+    std::fs::write(path, text + "\n").map_err(|source| ExperimentError::Io {
+        path: path.to_path_buf(),
+        action: "writing",
+        source,
+    })
+}
+
+/// The PNG files of the demo's figures.
+struct DemoFigures {
+    trajectories: PathBuf,
+    msd: PathBuf,
+    turns: PathBuf,
+    speed: PathBuf,
+}
+
+fn demo_figures(
+    dir: &Path,
+    tracked: &Tracked,
+    report: &Report,
+    truth_report: &Report,
+) -> Result<DemoFigures, PipelineError> {
+    std::fs::create_dir_all(dir).map_err(|source| ExperimentError::Io {
+        path: dir.to_path_buf(),
+        action: "creating the figures folder",
+        source,
+    })?;
+    let (truth, ro, mvo, fused) = (
+        points(&tracked.truth),
+        points(&tracked.walker.ro),
+        points(&tracked.walker.mvo),
+        points(&tracked.walker.fused),
+    );
+    let png = |stem: &str| dir.join(stem).with_extension("png");
+    plot::trajectories(
+        &dir.join("trajectories"),
+        "The walker on the ground",
+        &[
+            ("truth", truth.as_slice()),
+            ("wheel odometry (RO)", ro.as_slice()),
+            ("visual odometry (MVO)", mvo.as_slice()),
+            ("fused", fused.as_slice()),
+        ],
+    )?;
+    plot::msd(
+        &dir.join("msd"),
+        &[("reconstructed", &report.msd), ("truth", &truth_report.msd)],
+        Some(&report.gamma_fit),
+    )?;
+    plot::turn_histogram(&dir.join("turn_angles"), &report.turn_angles.histogram())?;
+    plot::distribution(&dir.join("speed"), "Speed", "speed (m/s)", &report.speed)?;
+    Ok(DemoFigures {
+        trajectories: png("trajectories"),
+        msd: png("msd"),
+        turns: png("turn_angles"),
+        speed: png("speed"),
+    })
+}
+
+/// The walker model in words.
+fn walker_description(model: &str) -> &'static str {
+    match model {
+        "virtual" => "the virtual walker drawn on an LCD screen: Gaussian turns, constant steps",
+        "crw" => "a correlated random walk with pauses, like an ant",
+        "levy" => "a Lévy walk",
+        "replay" => "a recorded trajectory replayed",
+        _ => "simulated",
+    }
+}
+
+fn mm(m: f64) -> String {
+    format!("{:.3}", m * 1e3)
+}
+
+fn demo_page(s: &DemoSummary, f: &DemoFigures) -> Result<Page, PipelineError> {
+    let minutes = s.duration_s / 60.0;
+    let mut page = Page::new(
+        "walkertrack demo: a simulated ant, tracked and measured",
+        &format!(
+            "A robot followed a simulated ant (scenario {}: {}) for {:.1} minutes with a camera looking down at the floor, \
+             recorded every frame, then rebuilt the ant's path on the ground offline and analysed it. \
+             The ant walked {:.2} m and was seen in {} of {} frames; the rebuilt path is within {} mm of the true one (RMS). \
+             Its mean squared displacement grows as t^{:.2}: {} motion.",
+            s.scenario,
+            walker_description(&s.walker_model),
+            minutes,
+            s.walker_path_m,
+            s.frames - s.lost_frames,
+            s.frames,
+            mm(s.ate_m.fused),
+            s.gamma,
+            s.regime
+        ),
+    );
+    page.heading("What was tracked");
+    let rows = vec![
+        vec!["scenario".into(), s.scenario.clone()],
+        vec!["walker model".into(), s.walker_model.clone()],
+        vec![
+            "duration".into(),
+            format!("{:.1} s ({} frames at {} fps)", s.duration_s, s.frames, s.fps),
+        ],
+        vec!["true path length".into(), format!("{:.3} m", s.walker_path_m)],
+        vec![
+            "reconstructed path length".into(),
+            format!("{:.3} m", s.reconstructed_path_m),
+        ],
+        vec![
+            "net displacement".into(),
+            format!("{:.3} m", s.net_displacement_m),
+        ],
+        vec!["mean speed".into(), format!("{:.1} mm/s", s.speed_mean_m_s * 1e3)],
+        vec!["robot path length".into(), format!("{:.2} m", s.robot_path_m)],
+        vec![
+            "frames lost while tracking".into(),
+            format!(
+                "{} of {} (walker out of view or not seen)",
+                s.lost_frames, s.frames
+            ),
+        ],
+        vec![
+            "frames without a walker offline".into(),
+            format!("{} missing, {} doubtful", s.missing_frames, s.doubtful_frames),
+        ],
+        vec![
+            "farthest from the image centre".into(),
+            format!("{:.0} px (the image is 512 px wide)", s.max_offcentre_px),
+        ],
+    ];
+    page.table(&[], &rows);
+
+    page.heading("How precisely");
+    page.paragraph(
+        "The ant's position on the floor is the camera's position plus where the ant is in the image. \
+         The camera's position comes from the wheels (robot odometry, RO: wheels slip, so it drifts), \
+         from the floor's texture moving through the images (visual odometry, MVO), or from both fused. \
+         In a simulation the true path is known, so the error is measured, not estimated.",
+    );
+    page.table(
+        &[
+            "camera trajectory from",
+            "walker error (RMS, mm)",
+            "camera drift (% of path)",
+        ],
+        &[
+            vec![
+                "wheel odometry (RO)".into(),
+                mm(s.ate_m.ro),
+                format!("{:.3}", s.camera_drift_percent.ro),
+            ],
+            vec![
+                "visual odometry (MVO)".into(),
+                mm(s.ate_m.mvo),
+                format!("{:.3}", s.camera_drift_percent.mvo),
+            ],
+            vec![
+                "fused (used below)".into(),
+                mm(s.ate_m.fused),
+                format!("{:.3}", s.camera_drift_percent.fused),
+            ],
+        ],
+    );
+    page.figures(&[(
+        &f.trajectories,
+        "The walker's path on the ground, from its first position: the truth and the three reconstructions \
+         (they overlap at this scale). Axes: x along the first image's columns, y up in the first image.",
+    )])?;
+
+    page.heading("How it moves: MSD and gamma");
+    page.paragraph(&format!(
+        "The mean squared displacement (MSD) says how far the walker gets, on average, in a given time. \
+         On log-log axes it is a line of slope gamma: gamma = 1 is normal diffusion (a random walk), \
+         2 is ballistic (straight-line motion), in between super-diffusive. \
+         Fitted over lags {:.2} s to {:.1} s: gamma = {:.3} ± {:.3}, regime: {} (the true path gives {:.3}).",
+        s.gamma_lag_range_s[0], s.gamma_lag_range_s[1], s.gamma, s.gamma_stderr, s.regime, s.gamma_true
+    ));
+    page.figures(&[(
+        &f.msd,
+        "Time-averaged MSD of the reconstructed and the true path, with the fit",
+    )])?;
+
+    page.heading("How it turns");
+    page.paragraph(&format!(
+        "Turning angles between consecutive {} mm steps along the path (so that pauses and pixel jitter make no turns). \
+         A histogram symmetric about 0 means the walker turns left as often as right: {} turns, {:.1} % to the left, \
+         mean turn {:.3} rad, sign test p = {:.2} (a small p, below 0.05, would say it prefers one side).",
+        s.turn_step_m * 1e3,
+        s.turns,
+        100.0 * s.left_fraction,
+        s.mean_turn_rad,
+        s.turn_sign_test_p
+    ));
+    page.figures(&[(&f.turns, "Turning angles (positive = left)")])?;
+    page.heading("How fast");
+    page.paragraph(&format!(
+        "Mean speed {:.1} mm/s over the whole run, pauses included. The speed between consecutive frames \
+         includes the position noise of each frame (a fraction of a millimetre), which widens the distribution a little.",
+        s.speed_mean_m_s * 1e3
+    ));
+    page.figures(&[(&f.speed, "Speed between consecutive frames")])?;
+
+    page.heading("What the numbers rest on");
+    page.small(&format!(
+        "walkertrack {}, scenario {}, seed {}. Everything random is seeded: the same command gives the same numbers. \
+         Files beside this page: recording.mcap (every frame, encoder tick and decision), trajectory.csv / trajectory.json \
+         (the reconstructed path, yupi's format), camera.csv, reconstruction.json, analysis.json (every statistic), demo.json, figures/.",
+        s.software_version, s.scenario, s.seed
+    ));
+    Ok(page)
+}

@@ -1,0 +1,286 @@
+//! The real-time loop on a robot, real or in the loop with simulated parts:
+//! safe start, safe stop, and every frame recorded as the simulator's are.
+//!
+//! Safe start: until the run is *armed*, every wheel command is replaced by
+//! zero (sent, so the board's 250 ms watchdog stays fed and the wheels stay
+//! still). The run arms when the tracker has the walker and the operator
+//! says go ([`Arming::Operator`]: a flag another thread sets, e.g. on Enter)
+//! or at once ([`Arming::WhenAcquired`], for unattended and
+//! hardware-in-the-loop runs).
+//!
+//! Safe stop: the loop ends, and the drive is told to stop, on an interrupt
+//! (Ctrl-C or SIGTERM set the `stop` flag), a camera failure, a lost board
+//! (its driver's error; the firmware's watchdog stops the wheels 250 ms
+//! after the last command whatever happens to the host), the walker lost for
+//! `max_lost_frames`, or the end of the frames. Each is written to the
+//! recording's `/events` channel with its reason, then the recording is
+//! closed so it is complete.
+
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use hal::{Clock, Drive, FrameSource, HalError};
+use recording::{EventRecord, RecordingWriter};
+use robot::{EncoderReading, WheelSpeeds};
+use serde::Serialize;
+use tracker::{Mode, RunEnd, Tracker, TrackerError};
+
+use crate::ExperimentError;
+
+/// When the wheels may move.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Arming {
+    /// As soon as the tracker has the walker.
+    WhenAcquired,
+    /// When the tracker has the walker and the `go` flag is set.
+    Operator,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SafetyParams {
+    /// The run stops after this many consecutive frames without the walker.
+    pub max_lost_frames: u32,
+    /// Stop after this many seconds of run time (`None`: when the frames end).
+    pub max_duration_s: Option<f64>,
+}
+
+impl Default for SafetyParams {
+    fn default() -> Self {
+        Self {
+            max_lost_frames: 30,
+            max_duration_s: None,
+        }
+    }
+}
+
+/// Why the run ended.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum StopReason {
+    EndOfFrames,
+    Duration,
+    Interrupted,
+    WalkerLost { frames: u32 },
+    CameraFailure { message: String },
+    BoardLost { message: String },
+    Failure { message: String },
+}
+
+impl StopReason {
+    fn kind(&self) -> &'static str {
+        match self {
+            StopReason::EndOfFrames => "end_of_frames",
+            StopReason::Duration => "duration",
+            StopReason::Interrupted => "interrupted",
+            StopReason::WalkerLost { .. } => "walker_lost",
+            StopReason::CameraFailure { .. } => "camera_failure",
+            StopReason::BoardLost { .. } => "board_lost",
+            StopReason::Failure { .. } => "failure",
+        }
+    }
+}
+
+/// How a robot run went.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RobotOutcome {
+    pub frames: u64,
+    pub lost_frames: u64,
+    /// Run time the wheels were armed, seconds (`None`: never armed).
+    pub armed_at_s: Option<f64>,
+    pub stop: StopReason,
+    /// Run time of the stop: when the reason was seen and the drive told.
+    pub stopped_at_s: f64,
+}
+
+/// Which part of the robot failed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Part {
+    Camera,
+    Board,
+}
+
+/// The world with its drive gated until the run is armed; it notes which
+/// part failed, for the stop's reason.
+struct Gated<'a, W> {
+    world: &'a mut W,
+    armed: std::cell::Cell<bool>,
+    failed: Option<Part>,
+}
+
+impl<W> Gated<'_, W> {
+    fn note<T>(&mut self, part: Part, result: Result<T, HalError>) -> Result<T, HalError> {
+        if let Err(e) = &result {
+            if !matches!(e, HalError::EndOfStream { .. }) {
+                self.failed.get_or_insert(part);
+            }
+        }
+        result
+    }
+}
+
+impl<W: FrameSource> FrameSource for Gated<'_, W> {
+    fn frame_size(&self) -> (u32, u32) {
+        self.world.frame_size()
+    }
+
+    fn next_frame(&mut self, frame: &mut hal::Frame) -> Result<(), HalError> {
+        let result = self.world.next_frame(frame);
+        self.note(Part::Camera, result)
+    }
+}
+
+impl<W: Drive> Drive for Gated<'_, W> {
+    fn command(&mut self, speeds: WheelSpeeds) -> Result<(), HalError> {
+        let speeds = if self.armed.get() {
+            speeds
+        } else {
+            WheelSpeeds {
+                right_m_s: 0.0,
+                left_m_s: 0.0,
+            }
+        };
+        let result = self.world.command(speeds);
+        self.note(Part::Board, result)
+    }
+
+    fn read_encoders(&mut self) -> Result<EncoderReading, HalError> {
+        let result = self.world.read_encoders();
+        self.note(Part::Board, result)
+    }
+
+    fn stop(&mut self) -> Result<(), HalError> {
+        let result = self.world.stop();
+        self.note(Part::Board, result)
+    }
+}
+
+impl<W: Clock> Clock for Gated<'_, W> {
+    fn now_s(&self) -> f64 {
+        self.world.now_s()
+    }
+}
+
+/// What the loop needs besides the world: the signals other threads set
+/// (`stop` on Ctrl-C or SIGTERM, `go` from the operator) and, in a world
+/// with simulated parts, where to find each frame's truth.
+pub struct Controls<'a, W> {
+    pub stop: &'a AtomicBool,
+    pub go: &'a AtomicBool,
+    pub truth: Option<&'a TruthOf<W>>,
+}
+
+/// Where a world with simulated parts keeps the truth of its last frame.
+pub type TruthOf<W> = dyn Fn(&W) -> Option<recording::TruthRecord>;
+
+/// Runs `tracker` on `world` safely, recording into `writer`, until a stop
+/// reason; see the module documentation.
+pub fn run_robot<W>(
+    world: &mut W,
+    tracker: &mut Tracker,
+    mut writer: RecordingWriter,
+    arming: Arming,
+    safety: SafetyParams,
+    controls: Controls<'_, W>,
+) -> Result<RobotOutcome, ExperimentError>
+where
+    W: FrameSource + Drive + Clock,
+{
+    let mut gated = Gated {
+        world,
+        armed: std::cell::Cell::new(false),
+        failed: None,
+    };
+    let mut frames = 0u64;
+    let mut lost_frames = 0u64;
+    let mut lost_run = 0u32;
+    let mut armed_at_s = None;
+    let mut reason: Option<StopReason> = None;
+    let mut record_error = None;
+    let event = |time_s: f64, kind: &str, message: String| EventRecord {
+        time_s,
+        kind: kind.to_string(),
+        message,
+    };
+    let ended = tracker::run(&mut gated, tracker, |observation, world| {
+        let record = observation.record;
+        frames += 1;
+        let write = (|| {
+            writer.write_frame(observation.frame)?;
+            writer.write_encoders(observation.encoders)?;
+            writer.write_tracker(&recording::TrackerState::from(record))?;
+            writer.write_command(recording::CommandRecord::new(record.now_s, record.command))?;
+            match controls.truth.and_then(|truth| truth(world.world)) {
+                Some(truth) => writer.write_truth(&truth),
+                None => Ok(()),
+            }
+        })();
+        if let Err(e) = write {
+            record_error = Some(e);
+            return false;
+        }
+        if record.detection.is_none() && record.mode != Mode::Acquiring {
+            lost_frames += 1;
+            lost_run += 1;
+        } else {
+            lost_run = 0;
+        }
+        if !world.armed.get()
+            && record.mode == Mode::Tracking
+            && (arming == Arming::WhenAcquired || controls.go.load(Ordering::SeqCst))
+        {
+            world.armed.set(true);
+            armed_at_s = Some(record.now_s);
+            if let Err(e) = writer.write_event(&event(
+                record.now_s,
+                "armed",
+                "the walker is tracked; wheels enabled".into(),
+            )) {
+                record_error = Some(e);
+                return false;
+            }
+        }
+        if controls.stop.load(Ordering::SeqCst) {
+            reason = Some(StopReason::Interrupted);
+        } else if lost_run >= safety.max_lost_frames {
+            reason = Some(StopReason::WalkerLost { frames: lost_run });
+        } else if safety.max_duration_s.is_some_and(|d| record.now_s >= d) {
+            reason = Some(StopReason::Duration);
+        }
+        reason.is_none()
+    });
+    let stopped_at_s = gated.now_s();
+    let stop_reason = match (ended, reason) {
+        (Ok(RunEnd::Stopped), Some(reason)) => reason,
+        (Ok(RunEnd::Stopped), None) => StopReason::Failure {
+            message: "the recording failed".into(),
+        },
+        (Ok(RunEnd::EndOfStream), _) => StopReason::EndOfFrames,
+        (Err(TrackerError::Hal(HalError::EndOfStream { .. })), _) => StopReason::EndOfFrames,
+        (Err(e), _) => {
+            let message = e.to_string();
+            match gated.failed {
+                Some(Part::Camera) => StopReason::CameraFailure { message },
+                Some(Part::Board) => StopReason::BoardLost { message },
+                None => StopReason::Failure { message },
+            }
+        }
+    };
+    let message = match &stop_reason {
+        StopReason::CameraFailure { message }
+        | StopReason::BoardLost { message }
+        | StopReason::Failure { message } => message.clone(),
+        StopReason::WalkerLost { frames } => format!("the walker was not seen for {frames} frames"),
+        other => format!("{other:?}"),
+    };
+    writer.write_event(&event(stopped_at_s, stop_reason.kind(), message))?;
+    writer.finish()?;
+    if let Some(e) = record_error {
+        return Err(e.into());
+    }
+    Ok(RobotOutcome {
+        frames,
+        lost_frames,
+        armed_at_s,
+        stop: stop_reason,
+        stopped_at_s,
+    })
+}

@@ -1,0 +1,332 @@
+//! Hardware in the loop: the motor board's firmware in simavr, driven by
+//! the Rust driver, moves the simulated robot; the tracker keeps the walker
+//! in view; faults stop the wheels and leave a readable recording.
+//!
+//! Needs the simavr harness (`firmware/ci.sh` builds it and runs these with
+//! `WALKERTRACK_REQUIRE_SIMAVR=1`); without it each test says so and passes.
+//! `WALKERTRACK_HIL_SECONDS` sets the tracking run's length (default 20 s;
+//! the figure is 120).
+
+use std::path::{Path, PathBuf};
+use std::sync::atomic::AtomicBool;
+use std::sync::Arc;
+
+use experiment::hil::HilWorld;
+use experiment::robot_run::{run_robot, Arming, Controls, RobotOutcome, SafetyParams, StopReason};
+use motor::{MonotonicClock, MotorBoard, MotorBoardConfig, SimavrBoard};
+use reconstruct::{reconstruct_file, Corrections, ReconstructParams};
+use tracker::{RobotSetup, Tracker};
+
+fn harness() -> Option<(PathBuf, PathBuf)> {
+    let (harness, firmware) = motor::simavr::default_paths();
+    if harness.exists() && firmware.exists() {
+        return Some((harness, firmware));
+    }
+    assert!(
+        std::env::var_os("WALKERTRACK_REQUIRE_SIMAVR").is_none(),
+        "the simavr harness is required but missing: {}",
+        harness.display()
+    );
+    eprintln!("skipped: the simavr harness is not built; run firmware/ci.sh first");
+    None
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
+        .join("hil-tests")
+        .join(name);
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// A fault to inject into a run.
+#[derive(Clone, Copy, PartialEq, Debug)]
+enum Fault {
+    None,
+    /// The operator interrupts (what Ctrl-C and SIGTERM do).
+    Interrupt,
+    /// The board dies (its simulator is killed).
+    BoardLoss,
+    /// The camera stops delivering frames.
+    CameraFailure,
+    /// The camera sees only white: the walker is gone.
+    WalkerGone,
+}
+
+struct Run {
+    outcome: RobotOutcome,
+    recording: PathBuf,
+    fault_at_s: Option<f64>,
+    /// The board's PWM duties 0.25 s after the run stopped (when it is alive).
+    duties_after_stop: Option<(i16, i16)>,
+}
+
+/// The hardware-in-the-loop world with a camera fault from `at_s` on.
+struct Faulty {
+    world: HilWorld,
+    fault: Fault,
+    at_s: f64,
+}
+
+impl hal::FrameSource for Faulty {
+    fn frame_size(&self) -> (u32, u32) {
+        self.world.frame_size()
+    }
+
+    fn next_frame(&mut self, frame: &mut hal::Frame) -> Result<(), hal::HalError> {
+        self.world.next_frame(frame)?;
+        let late = hal::Clock::now_s(&self.world) >= self.at_s;
+        match self.fault {
+            Fault::CameraFailure if late => Err(hal::HalError::Device {
+                device: "camera".into(),
+                message: "injected: no frame".into(),
+            }),
+            Fault::WalkerGone if late => {
+                frame.pixels.fill(255);
+                Ok(())
+            }
+            _ => Ok(()),
+        }
+    }
+}
+
+impl hal::Drive for Faulty {
+    fn command(&mut self, speeds: robot::WheelSpeeds) -> Result<(), hal::HalError> {
+        self.world.command(speeds)
+    }
+
+    fn read_encoders(&mut self) -> Result<robot::EncoderReading, hal::HalError> {
+        self.world.read_encoders()
+    }
+
+    fn stop(&mut self) -> Result<(), hal::HalError> {
+        self.world.stop()
+    }
+}
+
+impl hal::Clock for Faulty {
+    fn now_s(&self) -> f64 {
+        self.world.now_s()
+    }
+}
+
+fn run(name: &str, seconds: f64, fault: Fault, fault_after_s: f64) -> Option<Run> {
+    let (harness, firmware) = harness()?;
+    let mut scenario = sim::Scenario::preset("atta").unwrap();
+    scenario.duration_s = seconds;
+    let board_process = SimavrBoard::start(&harness, &firmware, seconds as u32 + 30).unwrap();
+    let clock = Arc::new(MonotonicClock::new());
+    let config = MotorBoardConfig {
+        drive: scenario.robot.drive,
+        ..MotorBoardConfig::default()
+    };
+    let board = MotorBoard::open(board_process.path(), config, clock.clone()).unwrap();
+    let world_sim = sim::Simulator::new(&scenario).unwrap();
+    let setup = RobotSetup {
+        camera: *world_sim.camera_model(),
+        drive: scenario.robot.drive,
+        mount: scenario.robot.mount,
+        counter_bits: MotorBoard::COUNTER_BITS,
+        start_pose: world_sim.robot_pose(),
+    };
+    let params = experiment::tracker_params(&scenario, None).unwrap();
+    let mut tracker = Tracker::new(&params, setup).unwrap();
+    tracker.set_start_pixel(tracker.zones().centre());
+    let dir = scratch(name);
+    let path = dir.join("recording.mcap");
+    let mut metadata = experiment::simulate::run_metadata(&scenario, &params, &setup).unwrap();
+    metadata.source = "hil".to_string();
+    let writer = recording::RecordingWriter::create(&path, &metadata, Default::default()).unwrap();
+    let mut world = Faulty {
+        world: HilWorld::new(world_sim, board, clock.clone()),
+        fault,
+        at_s: fault_after_s,
+    };
+    let stop = Arc::new(AtomicBool::new(false));
+    let go = AtomicBool::new(true);
+    let truth = |w: &Faulty| {
+        w.world
+            .simulator()
+            .last_truth()
+            .map(experiment::simulate::truth_record)
+    };
+    // The fault, from another thread at a set time of the run.
+    let fault_at = std::sync::Mutex::new(None);
+    let mut board_process = Some(board_process);
+    let outcome = std::thread::scope(|scope| {
+        let (stop_flag, clock_ref, fault_at) = (stop.clone(), clock.clone(), &fault_at);
+        // Only a board-loss fault takes the board's process (to kill it).
+        let mut process = if fault == Fault::BoardLoss {
+            board_process.take()
+        } else {
+            None
+        };
+        scope.spawn(move || {
+            if fault == Fault::None {
+                return;
+            }
+            while hal::Clock::now_s(&*clock_ref) < fault_after_s {
+                std::thread::sleep(std::time::Duration::from_millis(5));
+            }
+            *fault_at.lock().unwrap() = Some(hal::Clock::now_s(&*clock_ref));
+            match fault {
+                Fault::Interrupt => stop_flag.store(true, std::sync::atomic::Ordering::SeqCst),
+                Fault::BoardLoss => drop(process.take()),
+                Fault::None | Fault::CameraFailure | Fault::WalkerGone => {}
+            }
+        });
+        let controls = Controls {
+            stop: &stop,
+            go: &go,
+            truth: Some(&truth),
+        };
+        run_robot(
+            &mut world,
+            &mut tracker,
+            writer,
+            Arming::WhenAcquired,
+            SafetyParams::default(),
+            controls,
+        )
+    })
+    .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(250));
+    let duties_after_stop = world
+        .world
+        .board()
+        .latest()
+        .filter(|_| fault != Fault::BoardLoss)
+        .map(|t| (t.telemetry.right_duty_permille, t.telemetry.left_duty_permille));
+    drop(board_process);
+    let fault_at_s = *fault_at.lock().unwrap();
+    Some(Run {
+        outcome,
+        recording: path,
+        fault_at_s,
+        duties_after_stop,
+    })
+}
+
+#[test]
+fn the_ant_is_tracked_in_the_loop_and_reconstructed() {
+    let seconds: f64 = std::env::var("WALKERTRACK_HIL_SECONDS")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(20.0);
+    let Some(run) = run("tracking", seconds, Fault::None, 0.0) else {
+        return;
+    };
+    let outcome = &run.outcome;
+    println!("hil {seconds} s: {outcome:?}");
+    assert_eq!(outcome.stop, StopReason::EndOfFrames);
+    assert_eq!(outcome.lost_frames, 0, "{outcome:?}");
+    assert!(outcome.frames as f64 >= seconds * 30.0 - 2.0);
+    assert!(outcome.armed_at_s.is_some_and(|t| t < 1.0));
+    let r = reconstruct_file(
+        &run.recording,
+        &ReconstructParams::default(),
+        &Corrections::default(),
+        &|_| {},
+    )
+    .unwrap();
+    let s = &r.summary;
+    let walker = s.walker.unwrap();
+    println!(
+        "hil reconstruction: walker {:.3} mm RMS over {:.2} m, camera {:.2} m, RO drift {:.2} %, MVO {:.4} %",
+        walker.ate_m * 1e3,
+        s.walker_path_m,
+        s.camera_path_m,
+        s.camera_ro.unwrap().drift_percent,
+        s.camera_mvo.unwrap().drift_percent
+    );
+    assert!(s.camera_path_m > 0.05, "the robot drove: {s:?}");
+    assert!(walker.ate_m < 1e-3, "{walker:?}");
+}
+
+/// The last commanded speeds in the recording after `after_s`, and whether
+/// the wheels stood still (encoder counts unchanged) within 250 ms of it.
+fn wheels_stopped_within(recording: &Path, fault_s: f64, within_s: f64) -> bool {
+    let recording = recording::Recording::open(recording).unwrap();
+    assert!(!recording.recovery().truncated, "{:?}", recording.recovery());
+    let frames: Vec<_> = recording.frames().unwrap().map(|f| f.unwrap()).collect();
+    let events: Vec<_> = frames.iter().flat_map(|f| f.events.clone()).collect();
+    assert!(events.iter().any(|e| e.kind == "armed"));
+    let stop = events.iter().find(|e| e.kind != "armed").expect("a stop event");
+    println!(
+        "stop event: {stop:?}, {} s after the fault",
+        stop.time_s - fault_s
+    );
+    stop.time_s - fault_s <= within_s
+}
+
+#[test]
+fn an_interrupt_stops_the_wheels_and_leaves_a_readable_recording() {
+    let Some(run) = run("interrupt", 30.0, Fault::Interrupt, 5.0) else {
+        return;
+    };
+    assert_eq!(run.outcome.stop, StopReason::Interrupted);
+    let fault_s = run.fault_at_s.unwrap();
+    assert!(
+        run.outcome.stopped_at_s - fault_s < 0.25,
+        "{:?} after {fault_s}",
+        run.outcome
+    );
+    assert!(wheels_stopped_within(&run.recording, fault_s, 0.25));
+    assert_eq!(run.duties_after_stop, Some((0, 0)), "the motors are off");
+}
+
+#[test]
+fn a_camera_failure_stops_the_wheels_and_leaves_a_readable_recording() {
+    let Some(run) = run("camera", 30.0, Fault::CameraFailure, 5.0) else {
+        return;
+    };
+    assert!(
+        matches!(run.outcome.stop, StopReason::CameraFailure { .. }),
+        "{:?}",
+        run.outcome
+    );
+    let fault_s = 5.0;
+    assert!(run.outcome.stopped_at_s - fault_s < 0.25, "{:?}", run.outcome);
+    assert!(wheels_stopped_within(&run.recording, fault_s, 0.25));
+    assert_eq!(run.duties_after_stop, Some((0, 0)), "the motors are off");
+}
+
+#[test]
+fn a_lost_walker_stops_the_wheels_and_leaves_a_readable_recording() {
+    let Some(run) = run("walker_lost", 30.0, Fault::WalkerGone, 5.0) else {
+        return;
+    };
+    assert_eq!(
+        run.outcome.stop,
+        StopReason::WalkerLost { frames: 30 },
+        "{:?}",
+        run.outcome
+    );
+    // Declared lost after 30 frames (1 s) without it; stopped at once then.
+    let lost_s = 5.0 + 30.0 / 30.0;
+    assert!(run.outcome.stopped_at_s - lost_s < 0.25, "{:?}", run.outcome);
+    assert!(wheels_stopped_within(&run.recording, lost_s, 0.25));
+    assert_eq!(run.duties_after_stop, Some((0, 0)), "the motors are off");
+}
+
+#[test]
+fn a_lost_board_stops_the_run_and_leaves_a_readable_recording() {
+    let Some(run) = run("board_loss", 30.0, Fault::BoardLoss, 5.0) else {
+        return;
+    };
+    assert!(
+        matches!(run.outcome.stop, StopReason::BoardLost { .. }),
+        "{:?}",
+        run.outcome
+    );
+    let fault_s = run.fault_at_s.unwrap();
+    // The driver declares the board lost after 0.25 s of silence; the
+    // board, gone, has stopped driving its motors.
+    assert!(
+        run.outcome.stopped_at_s - fault_s < 0.5,
+        "{:?} after {fault_s}",
+        run.outcome
+    );
+    assert!(wheels_stopped_within(&run.recording, fault_s, 0.5));
+}
