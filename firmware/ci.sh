@@ -31,4 +31,9 @@ WALKERTRACK_REQUIRE_SIMAVR=1 cargo test -p walkertrack-motor --test simavr --loc
 echo "== hardware in the loop: the tracker, the driver, the firmware in simavr, the simulator =="
 WALKERTRACK_REQUIRE_SIMAVR=1 cargo test -p walkertrack-experiment --test hil --locked -- --nocapture --test-threads 1
 
+echo "== walkertrack robot --hil: the command line, in the loop with the firmware =="
+rm -rf target/ci-hil
+cargo run --locked -q -- robot --config docs/robot.example.toml --hil atta --duration 10 --start-when-acquired --out target/ci-hil
+cargo run --locked -q -- inspect target/ci-hil/recording.mcap
+
 echo "== firmware: CI passed =="

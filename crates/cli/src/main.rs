@@ -2,10 +2,12 @@
 //! in its own module and only parses, calls the libraries and reports.
 
 mod analyze;
+mod calibrate;
 mod demo;
 mod inspect;
 mod output;
 mod reconstruct;
+mod robot;
 mod sim_frames;
 mod simulate;
 mod validate;
@@ -40,6 +42,10 @@ enum Command {
     Analyze(analyze::Args),
     /// Describe recordings: frames, rate, channels, calibration, gaps, and what a cut-off file still holds.
     Inspect(inspect::Args),
+    /// The real-time loop on the robot (or, with --hil, with the firmware in simavr), recorded.
+    Robot(robot::Args),
+    /// Measure the robot: wheel radius and separation, UMBmark, metres per pixel, camera offset.
+    Calibrate(calibrate::Args),
     /// Render frames of a simulated scenario, the robot driven open loop, with ground truth.
     SimFrames(sim_frames::Args),
     /// List the scenario presets, or print one as TOML (a template for --config files).
@@ -82,6 +88,8 @@ fn main() -> ExitCode {
         Command::Validate(args) => validate::run(&args),
         Command::Simulate(args) => simulate::run(&args),
         Command::Inspect(args) => inspect::run(&args),
+        Command::Robot(args) => robot::run(&args),
+        Command::Calibrate(args) => calibrate::run(&args),
         Command::Analyze(args) => analyze::run(&args),
         Command::Reconstruct(args) => reconstruct::run(&args),
         Command::Scenarios { show } => scenarios(show.as_deref()),

@@ -280,3 +280,48 @@ fn analyze_writes_analysis_json_and_plots_and_names_bad_files() {
     assert!(!o.status.success());
     assert!(stderr(&o).contains("no_header.csv"), "{}", stderr(&o));
 }
+
+#[test]
+fn robot_refuses_a_config_missing_a_calibration_value_or_its_board_before_moving() {
+    let dir = scratch("robot");
+    let example = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../docs/robot.example.toml"
+    ))
+    .unwrap();
+    let missing = example
+        .lines()
+        .filter(|l| !l.starts_with("wheel_radius_m"))
+        .collect::<Vec<_>>()
+        .join("\n");
+    let config = dir.join("robot.toml");
+    std::fs::write(&config, missing).unwrap();
+    let out = dir.join("run");
+    let o = walkertrack(&[
+        "robot",
+        "--config",
+        config.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("wheel_radius_m"), "{}", stderr(&o));
+    assert!(!out.exists(), "nothing was created before the error");
+
+    let absent = example.replace("/dev/ttyACM0", "/dev/walkertrack-no-such-board");
+    std::fs::write(&config, absent).unwrap();
+    let o = walkertrack(&[
+        "robot",
+        "--config",
+        config.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(!o.status.success());
+    assert!(
+        stderr(&o).contains("/dev/walkertrack-no-such-board") && stderr(&o).contains("does not exist"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(!out.exists());
+}

@@ -11,7 +11,8 @@
 //! ```
 //!
 //! The run is in real time: one clock (`MonotonicClock`, shared with the
-//! driver) is both the simulator's time and the board's mapped time. Before
+//! driver) stamps the frames and the board's readings; the simulation starts
+//! when the world is made, its time the clock's less that start. Before
 //! handing out a frame, the world waits until the wall clock reaches the
 //! frame's availability time and the board's telemetry has covered it, feeds
 //! the wheel angles from the encoder counts (32-bit, wrap-safe) to the
@@ -39,13 +40,18 @@ pub struct HilWorld {
     last_counts: Option<EncoderCounts>,
     angles_rad: [f64; 2],
     last_fed_s: f64,
+    /// The clock's time when the simulation started: simulated time is
+    /// `clock - start_s`, and every time handed out is on the clock.
+    start_s: f64,
 }
 
 impl HilWorld {
     /// `sim` is put in external-wheels mode; `clock` must be the board's.
+    /// The simulation starts now, on that clock.
     pub fn new(mut sim: sim::Simulator, board: MotorBoard, clock: Arc<MonotonicClock>) -> Self {
         sim.drive_wheels_externally();
         let ticks_per_rev = sim.scenario().robot.drive.ticks_per_rev;
+        let start_s = clock.now_s();
         Self {
             sim,
             board,
@@ -54,7 +60,15 @@ impl HilWorld {
             last_counts: None,
             angles_rad: [0.0; 2],
             last_fed_s: f64::NEG_INFINITY,
+            start_s,
         }
+    }
+
+    /// The truth of the last frame, its time on the clock.
+    pub fn truth(&self) -> Option<recording::TruthRecord> {
+        let mut truth = crate::simulate::truth_record(self.sim.last_truth()?);
+        truth.time_s += self.start_s;
+        Some(truth)
     }
 
     pub fn simulator(&self) -> &sim::Simulator {
@@ -91,7 +105,7 @@ impl FrameSource for HilWorld {
     }
 
     fn next_frame(&mut self, frame: &mut Frame) -> Result<(), HalError> {
-        let due_s = self.sim.next_frame_available_s();
+        let due_s = self.sim.next_frame_available_s() + self.start_s;
         loop {
             self.feed();
             let now_s = self.clock.now_s();
@@ -103,7 +117,10 @@ impl FrameSource for HilWorld {
             // the camera goes on.
             std::thread::sleep(Duration::from_millis(2));
         }
-        self.sim.next_frame(frame)
+        self.sim.next_frame(frame)?;
+        frame.capture_time_s += self.start_s;
+        frame.available_time_s += self.start_s;
+        Ok(())
     }
 }
 

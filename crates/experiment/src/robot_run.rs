@@ -284,3 +284,41 @@ where
         stopped_at_s,
     })
 }
+
+/// A robot put together from its parts: a camera, a drive, and the clock
+/// both stamp their readings with.
+pub struct Assembled<C, D, K> {
+    pub camera: C,
+    pub drive: D,
+    pub clock: K,
+}
+
+impl<C: FrameSource, D, K> FrameSource for Assembled<C, D, K> {
+    fn frame_size(&self) -> (u32, u32) {
+        self.camera.frame_size()
+    }
+
+    fn next_frame(&mut self, frame: &mut hal::Frame) -> Result<(), HalError> {
+        self.camera.next_frame(frame)
+    }
+}
+
+impl<C, D: Drive, K> Drive for Assembled<C, D, K> {
+    fn command(&mut self, speeds: WheelSpeeds) -> Result<(), HalError> {
+        self.drive.command(speeds)
+    }
+
+    fn read_encoders(&mut self) -> Result<EncoderReading, HalError> {
+        self.drive.read_encoders()
+    }
+
+    fn stop(&mut self) -> Result<(), HalError> {
+        self.drive.stop()
+    }
+}
+
+impl<C, D, K: Clock> Clock for Assembled<C, D, K> {
+    fn now_s(&self) -> f64 {
+        self.clock.now_s()
+    }
+}

@@ -145,12 +145,7 @@ fn run(name: &str, seconds: f64, fault: Fault, fault_after_s: f64) -> Option<Run
     };
     let stop = Arc::new(AtomicBool::new(false));
     let go = AtomicBool::new(true);
-    let truth = |w: &Faulty| {
-        w.world
-            .simulator()
-            .last_truth()
-            .map(experiment::simulate::truth_record)
-    };
+    let truth = |w: &Faulty| w.world.truth();
     // The fault, from another thread at a set time of the run.
     let fault_at = std::sync::Mutex::new(None);
     let mut board_process = Some(board_process);

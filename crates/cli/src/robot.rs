@@ -1,0 +1,226 @@
+//! `walkertrack robot --config robot.toml`: the real-time loop on the robot,
+//! recording MCAP exactly as the simulator does; or, with `--hil SCENARIO`,
+//! in the loop with the motor board's firmware in simavr and the simulated
+//! camera and world.
+//!
+//! Everything that can be checked is checked before anything moves: the
+//! configuration (every calibration value), the devices (the serial port and
+//! the camera exist and may be opened), the output folder. The wheels stay
+//! still until the walker is tracked and the operator presses Enter (or, with
+//! `--start-when-acquired`, at once). Ctrl-C or SIGTERM, a camera failure, a
+//! lost board or a lost walker stop the run safely, each logged and recorded
+//! in the recording's `/events`.
+
+use std::io::BufRead;
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+
+use anyhow::Context;
+use calibration::RobotConfig;
+use experiment::hil::HilWorld;
+use experiment::robot_run::{run_robot, Arming, Assembled, Controls, RobotOutcome, SafetyParams};
+use motor::{MonotonicClock, MotorBoard, MotorBoardConfig, SimavrBoard};
+use tracker::{RobotSetup, Tracker, TrackerParams};
+
+use crate::output::prepare_dir;
+
+#[derive(clap::Args)]
+pub struct Args {
+    /// The robot's calibration, limits and devices (see docs/robot.example.toml).
+    #[arg(long, value_name = "FILE")]
+    config: PathBuf,
+    /// Output folder (default: the config's [output] folder, then a timestamp-free `run`).
+    #[arg(long, value_name = "DIR")]
+    out: Option<PathBuf>,
+    /// Hardware in the loop: the firmware in simavr drives this simulated
+    /// scenario's robot, seen by its simulated camera (no devices needed).
+    #[arg(long, value_name = "SCENARIO")]
+    hil: Option<String>,
+    /// Start driving as soon as the walker is tracked, without waiting for Enter.
+    #[arg(long)]
+    start_when_acquired: bool,
+    /// Stop after this many seconds of run time.
+    #[arg(long, value_name = "S")]
+    duration: Option<f64>,
+    /// Consecutive frames without the walker before the run stops.
+    #[arg(long, default_value_t = 30)]
+    max_lost_frames: u32,
+    /// Replace the files of an existing, non-empty output folder.
+    #[arg(long)]
+    overwrite: bool,
+}
+
+pub fn run(args: &Args) -> anyhow::Result<()> {
+    let config = RobotConfig::load(&args.config)?;
+    if args.hil.is_none() {
+        config.check_devices()?;
+    }
+    if let Some(d) = args.duration {
+        anyhow::ensure!(
+            d.is_finite() && d > 0.0,
+            "--duration must be a positive number of seconds, not {d}"
+        );
+    }
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| config.output_folder.join("run"));
+    prepare_dir(&out, args.overwrite)?;
+
+    let stop = Arc::new(AtomicBool::new(false));
+    for signal in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+        signal_hook::flag::register(signal, Arc::clone(&stop))
+            .context("cannot install the signal handlers")?;
+    }
+    let go = Arc::new(AtomicBool::new(args.start_when_acquired));
+    if !args.start_when_acquired {
+        let go = Arc::clone(&go);
+        eprintln!("walkertrack: the wheels stay still until the walker is tracked and you press Enter");
+        std::thread::spawn(move || {
+            let mut line = String::new();
+            if std::io::stdin().lock().read_line(&mut line).is_ok() {
+                go.store(true, Ordering::SeqCst);
+            }
+        });
+    }
+    let safety = SafetyParams {
+        max_lost_frames: args.max_lost_frames,
+        max_duration_s: args.duration,
+    };
+    let arming = if args.start_when_acquired {
+        Arming::WhenAcquired
+    } else {
+        Arming::Operator
+    };
+    let clock = Arc::new(MonotonicClock::new());
+    let board_config = MotorBoardConfig {
+        drive: config.drive,
+        baud_rate: config.serial.baud_rate,
+        ..MotorBoardConfig::default()
+    };
+    let path = out.join(experiment::RECORDING_FILE);
+    let outcome = match &args.hil {
+        Some(name) => {
+            let mut scenario = sim::Scenario::named(name)?;
+            if let Some(d) = args.duration {
+                scenario.duration_s = d;
+            }
+            scenario.validate()?;
+            let (harness, firmware) = motor::simavr::default_paths();
+            let board_process = SimavrBoard::start(&harness, &firmware, scenario.duration_s as u32 + 60)
+                .context("cannot start the firmware in simavr (build it with firmware/ci.sh)")?;
+            let board = MotorBoard::open(board_process.path(), board_config, clock.clone())
+                .context("cannot talk to the firmware in simavr")?;
+            let world_sim = sim::Simulator::new(&scenario)?;
+            let setup = RobotSetup {
+                camera: *world_sim.camera_model(),
+                drive: scenario.robot.drive,
+                mount: scenario.robot.mount,
+                counter_bits: MotorBoard::COUNTER_BITS,
+                start_pose: world_sim.robot_pose(),
+            };
+            let params = experiment::tracker_params(&scenario, None)?;
+            let mut metadata = experiment::simulate::run_metadata(&scenario, &params, &setup)?;
+            metadata.source = "hil".to_string();
+            let writer = recording::RecordingWriter::create(&path, &metadata, Default::default())?;
+            let mut tracker = start_tracker(&params, setup)?;
+            let mut world = HilWorld::new(world_sim, board, clock);
+            let truth = |w: &HilWorld| w.truth();
+            let controls = Controls {
+                stop: &stop,
+                go: &go,
+                truth: Some(&truth),
+            };
+            run_robot(&mut world, &mut tracker, writer, arming, safety, controls)?
+        }
+        None => {
+            let board = MotorBoard::open(
+                &config.serial.device.display().to_string(),
+                board_config,
+                clock.clone(),
+            )
+            .with_context(|| {
+                format!(
+                    "cannot open the motor board at {}",
+                    config.serial.device.display()
+                )
+            })?;
+            let camera = camera::V4l2Camera::open(&config.camera, &*clock)?;
+            let setup = RobotSetup {
+                camera: config.camera_model,
+                drive: config.drive,
+                mount: config.mount,
+                counter_bits: config.counter_bits,
+                start_pose: geometry::Pose2::new(0.0, 0.0, 0.0),
+            };
+            let params = TrackerParams {
+                limits: config.limits,
+                ..TrackerParams::default()
+            };
+            let metadata = robot_metadata(&config, &params, &setup)?;
+            let writer = recording::RecordingWriter::create(&path, &metadata, Default::default())?;
+            let mut tracker = start_tracker(&params, setup)?;
+            let mut world = Assembled {
+                camera,
+                drive: board,
+                clock: *clock,
+            };
+            let controls = Controls {
+                stop: &stop,
+                go: &go,
+                truth: None,
+            };
+            run_robot(&mut world, &mut tracker, writer, arming, safety, controls)?
+        }
+    };
+    report(&outcome, &path);
+    Ok(())
+}
+
+fn start_tracker(params: &TrackerParams, setup: RobotSetup) -> anyhow::Result<Tracker> {
+    let mut tracker = Tracker::new(params, setup)?;
+    // The walker is put down under the camera: start from the frame's centre.
+    tracker.set_start_pixel(tracker.zones().centre());
+    Ok(tracker)
+}
+
+fn robot_metadata(
+    config: &RobotConfig,
+    params: &TrackerParams,
+    setup: &RobotSetup,
+) -> anyhow::Result<recording::RunMetadata> {
+    let config_text = std::fs::read_to_string(&config.path)
+        .with_context(|| format!("cannot read {}", config.path.display()))?;
+    Ok(recording::RunMetadata {
+        format_version: recording::FORMAT_VERSION,
+        software_version: env!("CARGO_PKG_VERSION").to_string(),
+        source: "robot".to_string(),
+        seed: None,
+        calibration: recording::Calibration::new(
+            setup.camera,
+            setup.mount,
+            setup.drive,
+            setup.counter_bits,
+            config.camera.fps,
+        ),
+        scenario_toml: config_text,
+        tracker_config_json: serde_json::to_string(params)?,
+        start_pose: Some(setup.start_pose.into()),
+    })
+}
+
+fn report(outcome: &RobotOutcome, path: &std::path::Path) {
+    eprintln!(
+        "walkertrack: {} frames, {} without the walker; armed at {}; stopped at {:.2} s: {:?}",
+        outcome.frames,
+        outcome.lost_frames,
+        outcome
+            .armed_at_s
+            .map(|t| format!("{t:.2} s"))
+            .unwrap_or_else(|| "never".into()),
+        outcome.stopped_at_s,
+        outcome.stop
+    );
+    eprintln!("walkertrack: recording: {}", path.display());
+}
