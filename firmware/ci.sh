@@ -35,5 +35,6 @@ echo "== walkertrack robot --hil: the command line, in the loop with the firmwar
 rm -rf target/ci-hil
 cargo run --locked -q -- robot --config docs/robot.example.toml --hil atta --duration 10 --start-when-acquired --out target/ci-hil
 cargo run --locked -q -- inspect target/ci-hil/recording.mcap
+WALKERTRACK_REQUIRE_SIMAVR=1 cargo test -p walkertrack --test robot --locked
 
 echo "== firmware: CI passed =="

@@ -24,8 +24,18 @@ fn stopped_by(signal: &str) {
     let out = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("robot-{signal}"));
     let _ = std::fs::remove_dir_all(&out);
     let config = concat!(env!("CARGO_MANIFEST_DIR"), "/../../docs/robot.example.toml");
-    let mut child = Command::new(env!("CARGO_BIN_EXE_walkertrack"))
-        .args(["robot", "--config", config, "--hil", "atta", "--start-when-acquired", "--duration", "60", "--out"])
+    let child = Command::new(env!("CARGO_BIN_EXE_walkertrack"))
+        .args([
+            "robot",
+            "--config",
+            config,
+            "--hil",
+            "atta",
+            "--start-when-acquired",
+            "--duration",
+            "60",
+            "--out",
+        ])
         .arg(&out)
         .stdout(Stdio::null())
         .stderr(Stdio::piped())
@@ -34,20 +44,37 @@ fn stopped_by(signal: &str) {
     let recording = out.join("recording.mcap");
     let started = Instant::now();
     while std::fs::metadata(&recording).map(|m| m.len()).unwrap_or(0) < 8_000_000 {
-        assert!(started.elapsed() < Duration::from_secs(60), "the run never got going");
+        assert!(
+            started.elapsed() < Duration::from_secs(60),
+            "the run never got going"
+        );
         std::thread::sleep(Duration::from_millis(50));
     }
-    let status = Command::new("kill").args([&format!("-{signal}"), &child.id().to_string()]).status().unwrap();
+    let status = Command::new("kill")
+        .args([&format!("-{signal}"), &child.id().to_string()])
+        .status()
+        .unwrap();
     assert!(status.success());
     let sent = Instant::now();
     let output = child.wait_with_output().unwrap();
     let stderr = String::from_utf8_lossy(&output.stderr);
     assert!(output.status.success(), "{stderr}");
-    assert!(sent.elapsed() < Duration::from_secs(3), "the run took {:?} to stop", sent.elapsed());
+    assert!(
+        sent.elapsed() < Duration::from_secs(3),
+        "the run took {:?} to stop",
+        sent.elapsed()
+    );
     assert!(stderr.contains("Interrupted"), "{stderr}");
     let recording = recording::Recording::open(&recording).unwrap();
-    assert!(!recording.recovery().truncated, "the recording was closed properly");
-    let events: Vec<_> = recording.frames().unwrap().flat_map(|f| f.unwrap().events).collect();
+    assert!(
+        !recording.recovery().truncated,
+        "the recording was closed properly"
+    );
+    let events: Vec<_> = recording
+        .frames()
+        .unwrap()
+        .flat_map(|f| f.unwrap().events)
+        .collect();
     let kinds: Vec<&str> = events.iter().map(|e| e.kind.as_str()).collect();
     assert_eq!(kinds, ["armed", "interrupted"]);
 }
