@@ -37,8 +37,14 @@ const PALETTE: [RGBColor; 10] = [
 /// Points drawn per track at most: more cannot be seen at this size.
 const MAX_TRACK_POINTS: usize = 20_000;
 
+/// The `i`-th series' colour. The first series is usually the reference
+/// (the truth, the generated track), so past ten series the cycle skips its
+/// colour rather than give another series the same.
 fn color(i: usize) -> RGBColor {
-    PALETTE[i % PALETTE.len()]
+    match i {
+        i if i < PALETTE.len() => PALETTE[i],
+        i => PALETTE[1 + (i - PALETTE.len()) % (PALETTE.len() - 1)],
+    }
 }
 
 fn ensure_font() {
