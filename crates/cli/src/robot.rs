@@ -20,7 +20,7 @@ use anyhow::Context;
 use calibration::RobotConfig;
 use experiment::hil::HilWorld;
 use experiment::robot_run::{run_robot, Arming, Assembled, Controls, RobotOutcome, SafetyParams};
-use motor::{MonotonicClock, MotorBoard, MotorBoardConfig, SimavrBoard};
+use motor::{MonotonicClock, MotorBoard, MotorBoardConfig};
 use tracker::{RobotSetup, Tracker, TrackerParams};
 
 use crate::output::prepare_dir;
@@ -108,31 +108,23 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             }
             scenario.validate()?;
             let (harness, firmware) = motor::simavr::default_paths();
-            let board_process = SimavrBoard::start(&harness, &firmware, scenario.duration_s as u32 + 60)
+            let experiment::hil::HilSetup {
+                board_process,
+                mut world,
+                mut tracker,
+                metadata,
+            } = experiment::hil::start(&scenario, &harness, &firmware)
                 .context("cannot start the firmware in simavr (build it with firmware/ci.sh)")?;
-            let board = MotorBoard::open(board_process.path(), board_config, clock.clone())
-                .context("cannot talk to the firmware in simavr")?;
-            let world_sim = sim::Simulator::new(&scenario)?;
-            let setup = RobotSetup {
-                camera: *world_sim.camera_model(),
-                drive: scenario.robot.drive,
-                mount: scenario.robot.mount,
-                counter_bits: MotorBoard::COUNTER_BITS,
-                start_pose: world_sim.robot_pose(),
-            };
-            let params = experiment::tracker_params(&scenario, None)?;
-            let mut metadata = experiment::simulate::run_metadata(&scenario, &params, &setup)?;
-            metadata.source = "hil".to_string();
             let writer = recording::RecordingWriter::create(&path, &metadata, Default::default())?;
-            let mut tracker = start_tracker(&params, setup)?;
-            let mut world = HilWorld::new(world_sim, board, clock);
             let truth = |w: &HilWorld| w.truth();
             let controls = Controls {
                 stop: &stop,
                 go: &go,
                 truth: Some(&truth),
             };
-            run_robot(&mut world, &mut tracker, writer, arming, safety, controls)?
+            let outcome = run_robot(&mut world, &mut tracker, writer, arming, safety, controls)?;
+            drop(board_process);
+            outcome
         }
         None => {
             let board = MotorBoard::open(

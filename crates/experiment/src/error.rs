@@ -14,6 +14,8 @@ pub enum ExperimentError {
     Recording(#[from] recording::RecordingError),
     #[error(transparent)]
     Reconstruct(#[from] reconstruct::ReconstructError),
+    #[error(transparent)]
+    Motor(#[from] motor::MotorError),
     #[error("{path}: {message}")]
     Config { path: PathBuf, message: String },
     #[error("{path} already holds files; choose another --out folder, or pass --overwrite to replace them")]

@@ -13,9 +13,7 @@ use std::sync::Arc;
 
 use experiment::hil::HilWorld;
 use experiment::robot_run::{run_robot, Arming, Controls, RobotOutcome, SafetyParams, StopReason};
-use motor::{MonotonicClock, MotorBoard, MotorBoardConfig, SimavrBoard};
 use reconstruct::{reconstruct_file, Corrections, ReconstructParams};
-use tracker::{RobotSetup, Tracker};
 
 fn harness() -> Option<(PathBuf, PathBuf)> {
     let (harness, firmware) = motor::simavr::default_paths();
@@ -115,31 +113,18 @@ fn run(name: &str, seconds: f64, fault: Fault, fault_after_s: f64) -> Option<Run
     let (harness, firmware) = harness()?;
     let mut scenario = sim::Scenario::preset("atta").unwrap();
     scenario.duration_s = seconds;
-    let board_process = SimavrBoard::start(&harness, &firmware, seconds as u32 + 30).unwrap();
-    let clock = Arc::new(MonotonicClock::new());
-    let config = MotorBoardConfig {
-        drive: scenario.robot.drive,
-        ..MotorBoardConfig::default()
-    };
-    let board = MotorBoard::open(board_process.path(), config, clock.clone()).unwrap();
-    let world_sim = sim::Simulator::new(&scenario).unwrap();
-    let setup = RobotSetup {
-        camera: *world_sim.camera_model(),
-        drive: scenario.robot.drive,
-        mount: scenario.robot.mount,
-        counter_bits: MotorBoard::COUNTER_BITS,
-        start_pose: world_sim.robot_pose(),
-    };
-    let params = experiment::tracker_params(&scenario, None).unwrap();
-    let mut tracker = Tracker::new(&params, setup).unwrap();
-    tracker.set_start_pixel(tracker.zones().centre());
+    let experiment::hil::HilSetup {
+        board_process,
+        world,
+        mut tracker,
+        metadata,
+    } = experiment::hil::start(&scenario, &harness, &firmware).unwrap();
+    let clock = world.clock();
     let dir = scratch(name);
     let path = dir.join("recording.mcap");
-    let mut metadata = experiment::simulate::run_metadata(&scenario, &params, &setup).unwrap();
-    metadata.source = "hil".to_string();
     let writer = recording::RecordingWriter::create(&path, &metadata, Default::default()).unwrap();
     let mut world = Faulty {
-        world: HilWorld::new(world_sim, board, clock.clone()),
+        world,
         fault,
         at_s: fault_after_s,
     };
