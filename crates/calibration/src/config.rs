@@ -38,10 +38,11 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use camera::{CameraError, CameraOptions};
+use config::{dotted_key_at, key_line, line_of};
 use geometry::CameraModel;
 use robot::{CameraMount, DiffDrive, EncoderTracker, RobotError, WheelLimits};
 use serde::Deserialize;
-use toml::de::{DeTable, DeValue};
+use toml::de::DeTable;
 
 use crate::CalibrationError;
 
@@ -320,46 +321,6 @@ impl RobotConfig {
             "`v4l2-ctl --list-devices` lists the cameras (docs/hardware.md, setting up the camera)",
         )
     }
-}
-
-/// The line of the deepest part of the dotted `field` present in the file.
-fn key_line(table: &DeTable<'_>, text: &str, field: &str) -> usize {
-    let mut line = 1;
-    let mut current = Some(table);
-    for part in field.split('.') {
-        let Some(t) = current else { break };
-        let Some((key, value)) = t.iter().find(|(k, _)| k.get_ref().as_ref() == part) else {
-            break;
-        };
-        line = line_of(text, key.span().start);
-        current = match value.get_ref() {
-            DeValue::Table(inner) => Some(inner),
-            _ => None,
-        };
-    }
-    line
-}
-
-/// The dotted key whose key or value span contains byte `offset`.
-fn dotted_key_at(table: &DeTable<'_>, offset: usize) -> Option<String> {
-    for (key, value) in table.iter() {
-        let name = key.get_ref().as_ref();
-        let in_key = key.span().contains(&offset);
-        let in_value = value.span().contains(&offset);
-        if let DeValue::Table(inner) = value.get_ref() {
-            if let Some(inner_key) = dotted_key_at(inner, offset) {
-                return Some(format!("{name}.{inner_key}"));
-            }
-        }
-        if in_key || in_value {
-            return Some(name.to_string());
-        }
-    }
-    None
-}
-
-fn line_of(text: &str, offset: usize) -> usize {
-    text.get(..offset).map_or(1, |s| s.matches('\n').count() + 1)
 }
 
 #[cfg(test)]

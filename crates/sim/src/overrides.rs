@@ -8,7 +8,8 @@
 
 use std::path::Path;
 
-use toml::de::{DeTable, DeValue};
+use config::{key_line, line_of};
+use toml::de::DeTable;
 use toml::{Table, Value};
 
 use crate::scenario::Scenario;
@@ -136,28 +137,6 @@ fn merge(
 /// Keys whose value may be absent from a scenario (an `Option` left unset),
 /// so that a preset's TOML does not list them.
 const OPTIONAL_KEYS: [&str; 1] = ["walker.rotation_rad"];
-
-/// The line of the deepest part of the dotted `field` present in the file.
-fn key_line(table: &DeTable<'_>, text: &str, field: &str) -> usize {
-    let mut line = 1;
-    let mut current = Some(table);
-    for part in field.split('.') {
-        let Some(t) = current else { break };
-        let Some((key, value)) = t.iter().find(|(k, _)| k.get_ref().as_ref() == part) else {
-            break;
-        };
-        line = line_of(text, key.span().start);
-        current = match value.get_ref() {
-            DeValue::Table(inner) => Some(inner),
-            _ => None,
-        };
-    }
-    line
-}
-
-fn line_of(text: &str, offset: usize) -> usize {
-    text.get(..offset).map_or(1, |s| s.matches('\n').count() + 1)
-}
 
 #[cfg(test)]
 mod tests {

@@ -1,0 +1,76 @@
+//! Where things sit in a TOML configuration file. Every walkertrack
+//! configuration (a scenario's overrides, `robot.toml`) is parsed raw with
+//! its spans (`toml::de::DeTable`) before it is validated into typed
+//! objects, so an error can say `file:line: key: message`; this crate turns
+//! byte offsets and dotted keys into those lines and keys.
+
+use toml::de::{DeTable, DeValue};
+
+/// The 1-based line of byte `offset` in `text` (1 past the end).
+pub fn line_of(text: &str, offset: usize) -> usize {
+    text.get(..offset).map_or(1, |s| s.matches('\n').count() + 1)
+}
+
+/// The line of the deepest part of the dotted `field` present in the file
+/// (`walker.speed_m_s` in a file with `[walker]` but no `speed_m_s`: the
+/// `[walker]` line); 1 if none of it is.
+pub fn key_line(table: &DeTable<'_>, text: &str, field: &str) -> usize {
+    let mut line = 1;
+    let mut current = Some(table);
+    for part in field.split('.') {
+        let Some(t) = current else { break };
+        let Some((key, value)) = t.iter().find(|(k, _)| k.get_ref().as_ref() == part) else {
+            break;
+        };
+        line = line_of(text, key.span().start);
+        current = match value.get_ref() {
+            DeValue::Table(inner) => Some(inner),
+            _ => None,
+        };
+    }
+    line
+}
+
+/// The dotted key whose key or value span contains byte `offset`, the
+/// innermost one.
+pub fn dotted_key_at(table: &DeTable<'_>, offset: usize) -> Option<String> {
+    for (key, value) in table.iter() {
+        let name = key.get_ref().as_ref();
+        let in_key = key.span().contains(&offset);
+        let in_value = value.span().contains(&offset);
+        if let DeValue::Table(inner) = value.get_ref() {
+            if let Some(inner_key) = dotted_key_at(inner, offset) {
+                return Some(format!("{name}.{inner_key}"));
+            }
+        }
+        if in_key || in_value {
+            return Some(name.to_string());
+        }
+    }
+    None
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const TEXT: &str = "seed = 3\n\n[walker]\nspeed_m_s = 0.02\n\n[sensor]\ngain = 1.5\n";
+
+    #[test]
+    fn keys_and_offsets_have_their_lines() {
+        let table = DeTable::parse(TEXT).unwrap();
+        let table = table.get_ref();
+        assert_eq!(line_of(TEXT, 0), 1);
+        assert_eq!(key_line(table, TEXT, "seed"), 1);
+        assert_eq!(key_line(table, TEXT, "walker.speed_m_s"), 4);
+        assert_eq!(
+            key_line(table, TEXT, "walker.absent"),
+            3,
+            "the deepest part present"
+        );
+        assert_eq!(key_line(table, TEXT, "nowhere"), 1);
+        let gain_at = TEXT.find("1.5").unwrap();
+        assert_eq!(dotted_key_at(table, gain_at).as_deref(), Some("sensor.gain"));
+        assert_eq!(dotted_key_at(table, TEXT.len() + 10), None);
+    }
+}
