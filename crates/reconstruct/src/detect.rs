@@ -1,51 +1,70 @@
-//! Finding the walker in every frame, offline: where the real-time tracker
-//! had one frame's budget and a narrow ROI, this may look wider, use the
-//! camera's motion to predict, and judge each detection against the run's
-//! typical walker.
-//!
-//! Per frame: the expected pixel is the real-time detection if the recording
-//! has one, else the previous frame's detection carried by the camera's
-//! motion, else nothing (the whole frame is searched). The threshold
-//! detector (`vision::ThresholdDetector`: local Otsu, compact blobs, a
-//! coverage-weighted centroid) runs in a square ROI of side
-//! `2 * roi_half_px + 1` around it, and if that finds nothing, once more over
-//! the whole frame. A detection is *doubtful* when its confidence is below
-//! `min_confidence`, its area is off the running median by more than the
-//! factor `max_area_ratio`, or (judged later, on the ground) the walker would
-//! have moved faster than `max_speed_m_s`.
+//! The settings of finding the walker offline (the `[detection]` table of
+//! `reconstruct --config`), in physical units: the pixel sizes follow from
+//! the walker's body length and the camera's metres per pixel, so footage
+//! at 63 px/cm works like 0.63 mm/px. The finding itself is `locate` (what
+//! moves against the floor, followed on the ground) over `motion` (the
+//! aligned differences).
 
-use geometry::Vec2;
 use serde::{Deserialize, Serialize};
-use vision::{Detection, Detector, GrayView, Roi, ThresholdDetector, ThresholdParams};
+use vision::{ThresholdDetector, ThresholdParams};
 
+use crate::motion::MotionParams;
 use crate::ReconstructError;
+
+/// Whether the walker is darker or brighter than the floor.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PolarityChoice {
+    /// Found from what moves (or from the start pixel's surroundings).
+    Auto,
+    Dark,
+    Bright,
+}
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct DetectionParams {
+    /// The walker's body length, millimetres (Atta workers: about 10 to 15).
+    pub walker_length_mm: f64,
+    pub polarity: PolarityChoice,
+    /// Where the walker is, when a person points at it: `[u, v]` pixels in
+    /// frame `start_frame`; without it the walker is acquired by its motion.
+    pub start_pixel: Option<[f64; 2]>,
+    /// The frame index `start_pixel` refers to.
+    pub start_frame: u64,
+    /// The aligned differences (`motion`).
+    pub motion: MotionParams,
+    /// A frame is compared with the frames this far before and after it, s.
+    pub view_offsets_s: Vec<f64>,
+    /// Acquisition looks for a moving walker in windows this long, s.
+    pub acquire_window_s: f64,
+    /// The fastest the walker is followed at between frames, m/s.
+    pub gate_speed_m_s: f64,
+    /// The threshold detector that looks at a paused walker; its pixel
+    /// sizes and contrast are set from the walker's size and the learned
+    /// contrast, the rest is taken from here.
     pub threshold: ThresholdParams,
-    /// Half side of the search square around the expected pixel, pixels.
-    pub roi_half_px: f64,
-    /// Detections below this confidence are doubtful (0 to 1).
-    pub min_confidence: f64,
     /// A detection whose area differs from the run's median by more than
     /// this factor (either way) is doubtful.
     pub max_area_ratio: f64,
     /// Faster than this, a jump between frames is doubtful, m/s.
     pub max_speed_m_s: f64,
-    /// Radius of the disc around the walker that visual odometry ignores, pixels.
-    pub mask_radius_px: f64,
 }
 
 impl Default for DetectionParams {
     fn default() -> Self {
         Self {
+            walker_length_mm: 12.0,
+            polarity: PolarityChoice::Auto,
+            start_pixel: None,
+            start_frame: 0,
+            motion: MotionParams::default(),
+            view_offsets_s: vec![0.5, 1.0, 2.0, 4.0],
+            acquire_window_s: 10.0,
+            gate_speed_m_s: 0.1,
             threshold: ThresholdParams::default(),
-            roi_half_px: 48.0,
-            min_confidence: 0.2,
-            max_area_ratio: 2.0,
+            max_area_ratio: 3.0,
             max_speed_m_s: 0.3,
-            mask_radius_px: 30.0,
         }
     }
 }
@@ -58,86 +77,112 @@ impl DetectionParams {
             } else {
                 Err(ReconstructError::InvalidParameter {
                     name,
-                    message: format!("must be positive, is {value}"),
+                    message: format!("must be a positive number, is {value}"),
                 })
             }
         };
-        positive("detection.roi_half_px", self.roi_half_px)?;
+        positive("detection.walker_length_mm", self.walker_length_mm)?;
+        if self.walker_length_mm > 500.0 {
+            return Err(ReconstructError::InvalidParameter {
+                name: "detection.walker_length_mm",
+                message: format!("{} mm is no millimetric walker (at most 500)", self.walker_length_mm),
+            });
+        }
+        positive("detection.acquire_window_s", self.acquire_window_s)?;
+        positive("detection.gate_speed_m_s", self.gate_speed_m_s)?;
         positive("detection.max_speed_m_s", self.max_speed_m_s)?;
-        positive("detection.mask_radius_px", self.mask_radius_px)?;
+        positive("detection.motion.k_noise", self.motion.k_noise)?;
+        if self.motion.min_views == 0 {
+            return Err(ReconstructError::InvalidParameter {
+                name: "detection.motion.min_views",
+                message: "must be at least 1".to_string(),
+            });
+        }
+        if self.view_offsets_s.is_empty() || self.view_offsets_s.len() > 16 {
+            return Err(ReconstructError::InvalidParameter {
+                name: "detection.view_offsets_s",
+                message: format!("give 1 to 16 offsets, not {}", self.view_offsets_s.len()),
+            });
+        }
+        for &offset in &self.view_offsets_s {
+            positive("detection.view_offsets_s", offset)?;
+            if offset > 60.0 {
+                return Err(ReconstructError::InvalidParameter {
+                    name: "detection.view_offsets_s",
+                    message: format!("{offset} s is more than a minute"),
+                });
+            }
+        }
         if !(self.max_area_ratio.is_finite() && self.max_area_ratio > 1.0) {
             return Err(ReconstructError::InvalidParameter {
                 name: "detection.max_area_ratio",
                 message: format!("must be above 1, is {}", self.max_area_ratio),
             });
         }
-        if !(0.0..=1.0).contains(&self.min_confidence) {
-            return Err(ReconstructError::InvalidParameter {
-                name: "detection.min_confidence",
-                message: format!("must be within 0 to 1, is {}", self.min_confidence),
-            });
+        if let Some([u, v]) = self.start_pixel {
+            if !(u.is_finite() && v.is_finite()) {
+                return Err(ReconstructError::InvalidParameter {
+                    name: "detection.start_pixel",
+                    message: format!("({u}, {v}) is not a pixel"),
+                });
+            }
         }
         ThresholdDetector::new(self.threshold)?;
         Ok(())
     }
+
+    /// The walker's body length in pixels at `m_per_px`.
+    pub fn length_px(&self, m_per_px: f64) -> f64 {
+        self.walker_length_mm * 1e-3 / m_per_px
+    }
 }
 
-/// The per-thread detector; see the module documentation.
-pub struct WalkerDetector {
-    params: DetectionParams,
-    detector: ThresholdDetector,
-    /// Areas seen so far, for the expected area (median of the last ones).
-    recent_areas: Vec<f64>,
-    sorted: Vec<f64>,
-}
+#[cfg(test)]
+mod tests {
+    use super::*;
 
-const AREA_MEMORY: usize = 31;
-
-impl WalkerDetector {
-    pub fn new(params: DetectionParams) -> Result<Self, ReconstructError> {
-        params.validate()?;
-        Ok(Self {
-            detector: ThresholdDetector::new(params.threshold)?,
-            params,
-            recent_areas: Vec::with_capacity(AREA_MEMORY),
-            sorted: Vec::with_capacity(AREA_MEMORY),
-        })
-    }
-
-    pub fn params(&self) -> &DetectionParams {
-        &self.params
-    }
-
-    /// The median area of the recent detections, pixels.
-    pub fn expected_area_px(&mut self) -> Option<f64> {
-        if self.recent_areas.is_empty() {
-            return None;
+    #[test]
+    fn absurd_values_are_refused_by_name() {
+        let bad = [
+            DetectionParams {
+                walker_length_mm: 0.0,
+                ..Default::default()
+            },
+            DetectionParams {
+                walker_length_mm: f64::NAN,
+                ..Default::default()
+            },
+            DetectionParams {
+                walker_length_mm: 2000.0,
+                ..Default::default()
+            },
+            DetectionParams {
+                view_offsets_s: vec![],
+                ..Default::default()
+            },
+            DetectionParams {
+                view_offsets_s: vec![1.0, -2.0],
+                ..Default::default()
+            },
+            DetectionParams {
+                max_area_ratio: 0.5,
+                ..Default::default()
+            },
+            DetectionParams {
+                start_pixel: Some([f64::INFINITY, 3.0]),
+                ..Default::default()
+            },
+        ];
+        for params in bad {
+            assert!(params.validate().is_err(), "{params:?}");
         }
-        self.sorted.clear();
-        self.sorted.extend_from_slice(&self.recent_areas);
-        self.sorted.sort_by(f64::total_cmp);
-        Some(self.sorted[self.sorted.len() / 2])
+        DetectionParams::default().validate().unwrap();
     }
 
-    /// Finds the walker near `expected` (anywhere without it); returns the
-    /// detection and whether it is doubtful by confidence or area.
-    pub fn detect(&mut self, frame: &GrayView<'_>, expected: Option<Vec2>) -> Option<(Detection, bool)> {
-        let area = self.expected_area_px();
-        let near = expected
-            .and_then(|e| Roi::around(e, self.params.roi_half_px, frame.width, frame.height))
-            .and_then(|roi| self.detector.detect(frame, &roi, expected, area));
-        let found = near.or_else(|| self.detector.detect(frame, &frame.full_roi(), expected, area))?;
-        let area_ok = area.is_none_or(|a| {
-            let ratio = found.area_px / a;
-            ratio <= self.params.max_area_ratio && ratio >= 1.0 / self.params.max_area_ratio
-        });
-        let doubtful = found.confidence < self.params.min_confidence || !area_ok;
-        if !doubtful {
-            if self.recent_areas.len() == AREA_MEMORY {
-                self.recent_areas.remove(0);
-            }
-            self.recent_areas.push(found.area_px);
-        }
-        Some((found, doubtful))
+    #[test]
+    fn sizes_follow_the_body_length_and_the_scale() {
+        let params = DetectionParams::default();
+        assert!((params.length_px(0.000634) - 18.93).abs() < 0.01);
+        assert!((params.length_px(1.0 / 6300.0) - 75.6).abs() < 0.01);
     }
 }

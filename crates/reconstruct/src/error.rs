@@ -34,6 +34,19 @@ pub enum ReconstructError {
         line: usize,
         message: String,
     },
+    #[error(
+        "{path}: nothing moved against the floor in any of its {frames} frames, so no walker was found; \
+         if the walker is there, point at it with --start-pixel U,V (and --start-frame N), or check \
+         --walker-length-mm and --m-per-px"
+    )]
+    NothingMoved { path: PathBuf, frames: usize },
+    #[error("{path}: the start frame {frame} is not among the input's frames ({first} to {last})")]
+    NoStartFrame {
+        path: PathBuf,
+        frame: u64,
+        first: u64,
+        last: u64,
+    },
     #[error("invalid parameter {name}: {message}")]
     InvalidParameter { name: &'static str, message: String },
     #[error("vision: {0}")]

@@ -18,14 +18,17 @@ pub mod corrections;
 pub mod detect;
 mod error;
 pub mod fusion;
+pub mod locate;
 pub mod metrics;
+pub mod motion;
 pub mod output;
 pub mod pipeline;
 pub mod refine;
 pub mod wheel_odometry;
 
 pub use corrections::{Correction, Corrections};
-pub use detect::DetectionParams;
+pub use detect::{DetectionParams, PolarityChoice};
+pub use motion::Polarity;
 pub use error::ReconstructError;
 pub use fusion::{FusedPose, FusionParams, StepSource};
 pub use metrics::{CameraErrors, WalkerErrors};

@@ -19,12 +19,14 @@ use recording::{Recording, TruthRecord};
 use robot::EncoderReading;
 use serde::{Deserialize, Serialize};
 use vision::{
-    pixel_motion_to_pose, Detection, ExclusionRegion, GrayView, MotionQuality, VisualOdometry,
+    pixel_motion_to_pose, ExclusionRegion, GrayView, MotionQuality, VisualOdometry,
     VisualOdometryParams,
 };
 
 use crate::corrections::{Correction, Corrections};
-use crate::detect::{DetectionParams, WalkerDetector};
+use crate::detect::DetectionParams;
+use crate::locate::{locate, Anchor, LocateInput, Located};
+use crate::motion::Polarity;
 use crate::fusion::{fuse, FusedPose, FusionParams, VisualStep};
 use crate::metrics::{camera_errors, path_length, walker_errors, CameraErrors, WalkerErrors};
 use crate::refine::{RefineParams, Refiner, View};
@@ -164,6 +166,14 @@ pub struct Summary {
     pub camera_ro: Option<CameraErrors>,
     pub camera_mvo: Option<CameraErrors>,
     pub camera_fused: Option<CameraErrors>,
+    /// Darker or brighter than the floor, as found (or as told).
+    pub walker_polarity: Polarity,
+    /// The walker's body length in the image, pixels (from its length in
+    /// millimetres and the scale).
+    pub walker_length_px: f64,
+    /// The frame the track started from: the start pixel's, or where the
+    /// walker was first seen moving.
+    pub seed_frame: u64,
 }
 
 /// A reconstructed run.
@@ -184,7 +194,6 @@ struct Measured {
     vo_pose_px: Similarity2,
     vo_ok: bool,
     vo_quality: MotionQuality,
-    detection: Option<(Detection, bool)>,
 }
 
 /// Reconstructs `recording`. `progress` is called with the number of frames
@@ -265,28 +274,51 @@ pub fn reconstruct(
         &params.fusion,
     );
 
+    let poses: Vec<Pose2> = (0..measured.len())
+        .map(|k| match params.camera {
+            CameraSource::Ro => ro.as_ref().map_or(fused[k].pose, |ro| ro[k]),
+            CameraSource::Mvo => mvo_poses[k],
+            CameraSource::Fused => fused[k].pose,
+        })
+        .collect();
+    let anchors = anchors(path, &params.detection, corrections, &frame_indices)?;
+    let absent: Vec<bool> = frame_indices
+        .iter()
+        .map(|f| matches!(corrections.by_frame.get(f), Some(Correction::Absent)))
+        .collect();
+    let located = locate(
+        &LocateInput {
+            recording,
+            camera: &camera_model,
+            poses: &poses,
+            times_s: &times,
+            anchors: &anchors,
+            absent: &absent,
+        },
+        &params.detection,
+    )?;
+
     let t0 = times[0];
     let mut results: Vec<FrameResult> = measured
         .iter()
         .enumerate()
         .map(|(position, m)| {
-            let (walker_px, confidence, flag, reason) =
-                match (corrections.by_frame.get(&m.frame), &m.detection) {
-                    (Some(Correction::At(p)), _) => (Some(*p), 1.0, WalkerFlag::Corrected, None),
-                    (Some(Correction::Absent), _) => (None, 0.0, WalkerFlag::Absent, None),
-                    (None, Some((d, doubtful))) => {
-                        let flag = if *doubtful {
-                            WalkerFlag::Doubtful
-                        } else {
-                            WalkerFlag::Detected
-                        };
-                        let reason = doubtful.then_some("low confidence or unusual size");
-                        (Some(d.position_px), d.confidence, flag, reason)
-                    }
-                    (None, None) => (None, 0.0, WalkerFlag::Missing, Some("no walker found")),
-                };
+            let found: Option<Located> = located.frames[position];
+            let (walker_px, confidence, flag, reason) = match (corrections.by_frame.get(&m.frame), found) {
+                (Some(Correction::At(p)), _) => (Some(*p), 1.0, WalkerFlag::Corrected, None),
+                (Some(Correction::Absent), _) => (None, 0.0, WalkerFlag::Absent, None),
+                (None, Some(l)) => {
+                    let flag = if l.doubtful.is_some() {
+                        WalkerFlag::Doubtful
+                    } else {
+                        WalkerFlag::Detected
+                    };
+                    (Some(l.position_px), l.confidence, flag, l.doubtful)
+                }
+                (None, None) => (None, 0.0, WalkerFlag::Missing, Some("no walker found")),
+            };
             let axis_px_rad = match flag {
-                WalkerFlag::Detected | WalkerFlag::Doubtful => m.detection.map(|(d, _)| d.orientation_rad),
+                WalkerFlag::Detected | WalkerFlag::Doubtful => found.and_then(|l| l.axis_rad),
                 _ => None,
             };
             FrameResult {
@@ -320,7 +352,8 @@ pub fn reconstruct(
             refine_all(
                 recording,
                 &results,
-                &measured,
+                located.length_px,
+                located.polarity,
                 params,
                 &camera_model,
                 threads,
@@ -337,12 +370,53 @@ pub fn reconstruct(
     orient(&mut results, params.camera);
     add_truth(&mut results, &measured);
 
-    let summary = summarise(&results, params.camera);
+    let mut summary = summarise(&results, params.camera);
+    summary.walker_polarity = located.polarity;
+    summary.walker_length_px = located.length_px;
+    summary.seed_frame = results[located.seed_position].frame;
     Ok(Reconstruction {
         frames: results,
         summary,
         camera_model,
     })
+}
+
+/// The pixels the walker is known at, by frame position: the start pixel
+/// (if given) and every correction that places it.
+fn anchors(
+    path: &Path,
+    detection: &DetectionParams,
+    corrections: &Corrections,
+    frame_indices: &[u64],
+) -> Result<Vec<Anchor>, ReconstructError> {
+    let position_of = |frame: u64| frame_indices.iter().position(|&f| f == frame);
+    let mut anchors: Vec<Anchor> = corrections
+        .by_frame
+        .iter()
+        .filter_map(|(frame, c)| match c {
+            Correction::At(pixel) => position_of(*frame).map(|position| Anchor {
+                position,
+                pixel: *pixel,
+            }),
+            Correction::Absent => None,
+        })
+        .collect();
+    if let Some([u, v]) = detection.start_pixel {
+        let position = position_of(detection.start_frame).ok_or_else(|| ReconstructError::NoStartFrame {
+            path: path.to_path_buf(),
+            frame: detection.start_frame,
+            first: frame_indices.first().copied().unwrap_or(0),
+            last: frame_indices.last().copied().unwrap_or(0),
+        })?;
+        if !anchors.iter().any(|a| a.position == position) {
+            anchors.push(Anchor {
+                position,
+                pixel: Vec2::new(u, v),
+            });
+        }
+    }
+    anchors.sort_by_key(|a| a.position);
+    Ok(anchors)
 }
 
 /// Contiguous segments `(first, last)` (inclusive, sharing their ends), at
@@ -366,10 +440,12 @@ fn measure_segment(
     let calibration = recording.calibration();
     let (width, height) = (calibration.width_px, calibration.height_px);
     let mut vo = VisualOdometry::new(params.vo.clone(), width, height)?;
-    let mut detector = WalkerDetector::new(params.detection.clone())?;
     let mut reader = recording.reader()?;
     let mut out = Vec::with_capacity(last - first + 1);
-    let mut previous_walker: Option<Vec2> = None;
+    // The walker is not known yet; where the real-time tracker saw it, its
+    // pixels are kept out of the floor's features. Elsewhere RANSAC
+    // rejects it: it is a few features among hundreds.
+    let mask_radius_px = 2.0 * params.detection.length_px(calibration.m_per_px);
     for position in first..=last {
         let recorded = reader.frame(position)?;
         let frame = &recorded.frame;
@@ -397,17 +473,11 @@ fn measure_segment(
             .as_ref()
             .and_then(|t| t.detection)
             .map(|d| Vec2::new(d.u_px, d.v_px));
-        let mask_centre = realtime.or(previous_walker);
-        let mask = mask_centre.map(|centre_px| ExclusionRegion::Circle {
+        let mask = realtime.map(|centre_px| ExclusionRegion::Circle {
             centre_px,
-            radius_px: params.detection.mask_radius_px,
+            radius_px: mask_radius_px,
         });
         let step = vo.process(&view, mask.as_ref(), None)?;
-        // A ground-fixed point seen at p in the previous frame is at
-        // M⁻¹(p) now (M maps this frame's pixels to the previous frame's).
-        let carried = previous_walker.map(|p| step.from_previous.inverse().apply(p));
-        let detection = detector.detect(&view, realtime.or(carried));
-        previous_walker = detection.as_ref().map(|(d, _)| d.position_px).or(carried);
         out.push(Measured {
             frame: frame.index,
             mid_time_s: frame.mid_exposure_s(),
@@ -416,7 +486,6 @@ fn measure_segment(
             vo_pose_px: step.pose_px,
             vo_ok: step.is_ok(),
             vo_quality: step.quality,
-            detection,
         });
         progress(if position == first && first > 0 { 0 } else { 1 });
     }
@@ -617,6 +686,9 @@ fn summarise(results: &[FrameResult], camera: CameraSource) -> Summary {
         camera_ro: errors(&|r| r.camera_ro),
         camera_mvo: errors(&|r| Some(r.camera_mvo)),
         camera_fused: errors(&|r| Some(r.camera_fused.pose)),
+        walker_polarity: Polarity::Dark,
+        walker_length_px: 0.0,
+        seed_frame: 0,
     }
 }
 
@@ -688,24 +760,24 @@ fn clear_neighbours(results: &[FrameResult], k: usize, clearance_m: f64, reach: 
 /// Second pass: every detected walker measured against the background of
 /// its clear neighbours (`refine`), in parallel over blocks of frames.
 /// Returns the refined pixels by frame position.
+#[allow(clippy::too_many_arguments)]
 fn refine_all(
     recording: &Recording,
     results: &[FrameResult],
-    measured: &[Measured],
+    length_px: f64,
+    polarity: Polarity,
     params: &ReconstructParams,
     camera: &CameraModel,
     threads: usize,
     progress: &(dyn Fn(u64) + Sync),
 ) -> Result<Vec<(usize, Vec2)>, ReconstructError> {
-    let mut lengths: Vec<f64> = measured
-        .iter()
-        .filter_map(|m| m.detection.map(|(d, _)| d.length_px))
-        .collect();
-    if lengths.is_empty() {
-        return Ok(Vec::new());
-    }
-    lengths.sort_by(f64::total_cmp);
-    let body_length_m = lengths[lengths.len() / 2] * camera.m_per_px;
+    let body_length_m = length_px * camera.m_per_px;
+    // The measured square and the largest shift grow with the walker.
+    let refine = RefineParams {
+        roi_half_px: params.refine.roi_half_px.max((1.4 * length_px).ceil() as u32),
+        max_shift_px: params.refine.max_shift_px.max(0.2 * length_px),
+        ..params.refine
+    };
     let clearance_m = params.refine.clearance_body_lengths * body_length_m;
     let reach = params.refine.max_offset_frames;
     let n = results.len();
@@ -756,7 +828,7 @@ fn refine_all(
                     pixels,
                     pose: pose(k),
                 };
-                if let Some(refined) = refiner.refine(camera, current, &views, estimate, &params.refine) {
+                if let Some(refined) = refiner.refine(camera, current, &views, estimate, polarity, &refine) {
                     out.push((k, refined.position_px));
                 }
             }

@@ -27,6 +27,8 @@ use geometry::{CameraModel, Pose2, Vec2};
 use serde::{Deserialize, Serialize};
 use vision::pose_to_pixel_motion;
 
+use crate::motion::Polarity;
+
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct RefineParams {
@@ -102,8 +104,10 @@ impl Refiner {
         current: View<'_>,
         neighbours: &[View<'_>],
         estimate: Vec2,
+        polarity: Polarity,
         params: &RefineParams,
     ) -> Option<Refined> {
+        let sign = f64::from(polarity.sign());
         let (width, height) = (camera.width_px as usize, camera.height_px as usize);
         let half = params.roi_half_px as i64;
         let (cu, cv) = (estimate.x.round() as i64, estimate.y.round() as i64);
@@ -141,7 +145,7 @@ impl Refiner {
                 let background = sum / neighbours.len() as f64;
                 self.background[j * side + i] = background as f32;
                 self.difference[j * side + i] =
-                    (background - f64::from(current.pixels[v * width + u])) as f32;
+                    (sign * (background - f64::from(current.pixels[v * width + u]))) as f32;
             }
         }
         if self.valid.iter().any(|v| !v) || neighbours.is_empty() {
@@ -218,20 +222,24 @@ impl Refiner {
                 }
             }
         }
-        // The walker's own grey level: the median of its darkest part (the
-        // pixels it covers fully), so that a pixel's weight is its coverage,
-        // `(B - I) / (B - L)`, whatever the floor's brightness under it.
+        // The walker's own grey level: the median of its most contrasted
+        // part (the pixels it covers fully), so that a pixel's weight is its
+        // coverage, `s (B - I) / s (B - L)`, whatever the floor's brightness
+        // under it. Levels are kept as `s I`, so one formula serves both
+        // polarities.
+        let sign = sign as f32;
         self.levels.clear();
         for k in 0..side * side {
             if self.core[k] && self.difference[k] >= 0.6 * peak {
-                self.levels.push(self.background[k] - self.difference[k] - offset);
+                self.levels
+                    .push(sign * self.background[k] - self.difference[k] - offset);
             }
         }
         let walker_level = median(&mut self.levels);
         let (mut sw, mut su, mut sv, mut area) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
         for k in 0..side * side {
             if self.region[k] {
-                let contrast = (self.background[k] - offset - walker_level).max(1.0);
+                let contrast = (sign * self.background[k] - offset - walker_level).max(1.0);
                 let w = f64::from((self.difference[k] / contrast).clamp(0.0, 1.0));
                 let (i, j) = (k % side, k / side);
                 sw += w;
@@ -344,6 +352,7 @@ mod tests {
                 },
                 &views,
                 Vec2::new(46.0, 51.0),
+                Polarity::Dark,
                 &RefineParams::default(),
             )
             .expect("refined");
@@ -375,6 +384,7 @@ mod tests {
                 },
                 &views,
                 Vec2::new(48.0, 48.0),
+                Polarity::Dark,
                 &params
             )
             .is_none());
@@ -387,6 +397,7 @@ mod tests {
                 },
                 &views,
                 Vec2::new(5.0, 48.0),
+                Polarity::Dark,
                 &params
             )
             .is_none());

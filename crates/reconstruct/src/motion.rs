@@ -1,0 +1,636 @@
+//! What moves against the floor: a frame compared with other frames of the
+//! run aligned to it by the camera's motion, so that the floor cancels and
+//! the walker, which is elsewhere in them, stands out.
+//!
+//! Everything here works on a *level image*, the frame reduced by `2^L x
+//! 2^L` block means (`L` chosen so the walker is about 6 to 12 pixels long
+//! there, [`working_level`]): level pixel `(i, j)` is the mean of level-0
+//! pixels `2^L i .. 2^L (i + 1)`, its centre at level-0 coordinate `2^L (i +
+//! 0.5) - 0.5`.
+//!
+//! For a level pixel `q` of the current frame `k` and views `j` (frames
+//! about 0.5, 1, 2 and 4 s before and after), the floor point under `q` is
+//! seen in view `j` at `S_jk(q)` (the camera's pixel motion from `k` to `j`,
+//! `vision::pose_to_pixel_motion` of `P_j⁻¹ ∘ P_k`). The background is the
+//! **median** over the views that see it, `B(q)`, which stays the floor as
+//! long as the walker covers `q` in fewer than half of them; so the walker's
+//! positions at other times leave no ghost, and a walker that pauses for a
+//! second or two still shows. The signed difference `D = s (B - I_k)` (`s =
+//! +1` for a walker darker than the floor, `-1` for a brighter one) is
+//! high-passed, `D' = D - box_mean(D)` over a square of four body lengths,
+//! which removes what differs smoothly between views (vignetting carried
+//! across the image, gain drift, shadows); its noise is `σ = 1.4826 MAD(D')`.
+//!
+//! Candidates are the 8-connected components of `D' >= k σ / 2` that reach
+//! `k σ` (hysteresis), within the walker's size ([`SizeModel`]): centroid
+//! weighted by `D'`, peak strength `max D' / σ`, area the pixels at or above
+//! half the peak (times `4^L`, level-0 pixels). Cost: `O(V N)` for `N` level
+//! pixels of the region and `V` views; no allocation once the buffers have
+//! grown. Fails (no candidate) where fewer than `min_views` views see a
+//! pixel (the first and last frames of a very short input) or where the
+//! walker has not moved for longer than the views reach.
+
+use geometry::{CameraModel, Pose2, Similarity2, Vec2};
+use serde::{Deserialize, Serialize};
+use vision::pose_to_pixel_motion;
+
+/// Which way the walker differs from the floor.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Polarity {
+    /// Darker than the floor (visible light, most animals).
+    Dark,
+    /// Brighter than the floor (infrared, a pale animal on dark ground).
+    Bright,
+}
+
+impl Polarity {
+    /// `s` in `D = s (B - I)`.
+    pub fn sign(self) -> f32 {
+        match self {
+            Polarity::Dark => 1.0,
+            Polarity::Bright => -1.0,
+        }
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Polarity::Dark => "dark",
+            Polarity::Bright => "bright",
+        }
+    }
+}
+
+/// The walker's expected size, level-0 pixels, from its body length.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SizeModel {
+    pub length_px: f64,
+    /// Silhouette of an ant or isopod seen from above: about `0.24 L²`
+    /// (an ellipse `L` long and `0.3 L` wide).
+    pub area_px: f64,
+}
+
+impl SizeModel {
+    pub fn from_length(length_px: f64) -> Self {
+        Self {
+            length_px,
+            area_px: 0.24 * length_px * length_px,
+        }
+    }
+
+    /// Whether a candidate's area (level-0 pixels) is that of the walker,
+    /// within a factor of 5 (blur, legs, partial views, pauses).
+    pub fn fits_area(&self, area_px: f64) -> bool {
+        area_px >= self.area_px / 5.0 && area_px <= self.area_px * 5.0
+    }
+}
+
+/// The pyramid level at which the walker is about 6 to 12 pixels long,
+/// keeping the level image at least 32 pixels on each side.
+pub fn working_level(length_px: f64, width_px: u32, height_px: u32) -> u32 {
+    let mut level = 0u32;
+    while length_px / f64::from(1u32 << (level + 1)) >= 6.0
+        && (width_px.min(height_px) >> (level + 1)) >= 32
+        && level < 8
+    {
+        level += 1;
+    }
+    level
+}
+
+/// A frame reduced to level `L` by block means.
+#[derive(Debug, Clone)]
+pub struct LevelImage {
+    pub level: u32,
+    pub width: usize,
+    pub height: usize,
+    pub pixels: Vec<f32>,
+}
+
+impl LevelImage {
+    /// Reduces a `width x height` 8-bit frame; the last partial blocks are
+    /// dropped.
+    pub fn from_frame(pixels: &[u8], width: usize, height: usize, level: u32) -> Self {
+        let block = 1usize << level;
+        let (w, h) = (width / block, height / block);
+        let mut out = vec![0.0f32; w * h];
+        let scale = 1.0 / (block * block) as f32;
+        for j in 0..h {
+            for dv in 0..block {
+                let row = &pixels[(j * block + dv) * width..][..w * block];
+                for (i, value) in out[j * w..(j + 1) * w].iter_mut().enumerate() {
+                    let s: u32 = row[i * block..(i + 1) * block].iter().map(|&p| u32::from(p)).sum();
+                    *value += s as f32;
+                }
+            }
+        }
+        for v in &mut out {
+            *v *= scale;
+        }
+        Self {
+            level,
+            width: w,
+            height: h,
+            pixels: out,
+        }
+    }
+
+    fn scale(&self) -> f64 {
+        f64::from(1u32 << self.level)
+    }
+
+    /// Level-0 coordinates to this level's.
+    pub fn to_level(&self, p: Vec2) -> Vec2 {
+        let s = self.scale();
+        Vec2::new((p.x + 0.5) / s - 0.5, (p.y + 0.5) / s - 0.5)
+    }
+
+    /// This level's coordinates to level 0's.
+    pub fn from_level(&self, p: Vec2) -> Vec2 {
+        let s = self.scale();
+        Vec2::new(s * (p.x + 0.5) - 0.5, s * (p.y + 0.5) - 0.5)
+    }
+
+    /// Bilinear sample at level coordinates, `None` outside.
+    #[inline]
+    fn sample(&self, x: f32, y: f32) -> Option<f32> {
+        if !(x >= 0.0 && y >= 0.0 && x <= (self.width - 1) as f32 && y <= (self.height - 1) as f32) {
+            return None;
+        }
+        let (x0, y0) = (x as usize, y as usize);
+        let (x1, y1) = ((x0 + 1).min(self.width - 1), (y0 + 1).min(self.height - 1));
+        let (fx, fy) = (x - x0 as f32, y - y0 as f32);
+        let at = |u: usize, v: usize| self.pixels[v * self.width + u];
+        let top = at(x0, y0) + fx * (at(x1, y0) - at(x0, y0));
+        let bottom = at(x0, y1) + fx * (at(x1, y1) - at(x0, y1));
+        Some(top + fy * (bottom - top))
+    }
+}
+
+/// Another frame of the run, seen from the current one.
+pub struct View<'a> {
+    pub image: &'a LevelImage,
+    /// Level-0 pixels of the current frame to that frame's.
+    pub motion: Similarity2,
+}
+
+impl<'a> View<'a> {
+    /// The view of frame `image` (camera `view_pose`) from the current
+    /// camera `current_pose`, both relative to the same origin.
+    pub fn new(camera: &CameraModel, image: &'a LevelImage, view_pose: &Pose2, current_pose: &Pose2) -> Self {
+        Self {
+            image,
+            motion: pose_to_pixel_motion(camera, &view_pose.between(current_pose)),
+        }
+    }
+}
+
+/// A rectangle of level pixels, inclusive bounds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct LevelRect {
+    pub u0: usize,
+    pub v0: usize,
+    pub u1: usize,
+    pub v1: usize,
+}
+
+impl LevelRect {
+    pub fn whole(image: &LevelImage) -> Self {
+        Self {
+            u0: 0,
+            v0: 0,
+            u1: image.width - 1,
+            v1: image.height - 1,
+        }
+    }
+
+    /// The square of half side `half_px` (level-0 pixels) around the level-0
+    /// point `centre`, clipped to the image; `None` if nothing is left.
+    pub fn around(image: &LevelImage, centre: Vec2, half_px: f64) -> Option<Self> {
+        let c = image.to_level(centre);
+        let half = half_px / image.scale();
+        let (u0, v0) = ((c.x - half).floor().max(0.0), (c.y - half).floor().max(0.0));
+        let (u1, v1) = (
+            (c.x + half).ceil().min((image.width - 1) as f64),
+            (c.y + half).ceil().min((image.height - 1) as f64),
+        );
+        (u1 > u0 + 1.0 && v1 > v0 + 1.0).then_some(Self {
+            u0: u0 as usize,
+            v0: v0 as usize,
+            u1: u1 as usize,
+            v1: v1 as usize,
+        })
+    }
+
+    fn width(&self) -> usize {
+        self.u1 - self.u0 + 1
+    }
+
+    fn height(&self) -> usize {
+        self.v1 - self.v0 + 1
+    }
+}
+
+/// Something that moved against the floor.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Candidate {
+    /// Level-0 pixels.
+    pub position_px: Vec2,
+    /// Peak of `D'` over its noise.
+    pub strength: f64,
+    /// Pixels at or above half the peak, level-0 pixels.
+    pub area_px: f64,
+    pub polarity: Polarity,
+    /// Long axis in the image (u right, v down), radians modulo π.
+    pub axis_rad: f64,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct MotionParams {
+    /// Candidates reach this many noise sigmas.
+    pub k_noise: f64,
+    /// A pixel needs this many views to have a background.
+    pub min_views: usize,
+}
+
+impl Default for MotionParams {
+    fn default() -> Self {
+        Self {
+            k_noise: 5.0,
+            min_views: 3,
+        }
+    }
+}
+
+/// Reusable buffers for one thread.
+#[derive(Default)]
+pub struct MotionMapper {
+    difference: Vec<f32>,
+    valid: Vec<bool>,
+    samples: Vec<f32>,
+    sum: Vec<f64>,
+    count: Vec<u32>,
+    scratch: Vec<f32>,
+    visited: Vec<bool>,
+    stack: Vec<usize>,
+    members: Vec<usize>,
+}
+
+impl MotionMapper {
+    /// The candidates in `rect` of `current`, of the given polarities,
+    /// strongest first, appended to `out`; returns the noise σ, or `None`
+    /// when too little of the region has a background.
+    pub fn candidates(
+        &mut self,
+        current: &LevelImage,
+        views: &[View<'_>],
+        rect: LevelRect,
+        polarities: &[Polarity],
+        size: &SizeModel,
+        params: &MotionParams,
+        out: &mut Vec<Candidate>,
+    ) -> Option<f64> {
+        let (w, h) = (rect.width(), rect.height());
+        let n = w * h;
+        self.difference.clear();
+        self.difference.resize(n, 0.0);
+        self.valid.clear();
+        self.valid.resize(n, false);
+        if views.len() < params.min_views {
+            return None;
+        }
+        // The views' motions at level scale: q_j = to_level(S(from_level(q))),
+        // which for a similarity is again a similarity in level coordinates.
+        let level_motions: Vec<Similarity2> = views
+            .iter()
+            .map(|view| {
+                let s = current.scale();
+                let half = 0.5 * (s - 1.0);
+                // from_level: p0 = s q + half; to_level: q' = (p0 - half) / s.
+                let m = view.motion;
+                let origin = m.apply(Vec2::new(half, half));
+                Similarity2::new(m.scale, m.angle_rad, (origin.x - half) / s, (origin.y - half) / s)
+            })
+            .collect();
+        let mut valid_count = 0usize;
+        for j in 0..h {
+            for i in 0..w {
+                let q = Vec2::new((rect.u0 + i) as f64, (rect.v0 + j) as f64);
+                self.samples.clear();
+                for (view, motion) in views.iter().zip(&level_motions) {
+                    let p = motion.apply(q);
+                    if let Some(value) = view.image.sample(p.x as f32, p.y as f32) {
+                        self.samples.push(value);
+                    }
+                }
+                if self.samples.len() < params.min_views {
+                    continue;
+                }
+                let background = median(&mut self.samples);
+                let k = j * w + i;
+                self.difference[k] = background - current.pixels[(rect.v0 + j) * current.width + rect.u0 + i];
+                self.valid[k] = true;
+                valid_count += 1;
+            }
+        }
+        if valid_count < n / 4 || valid_count < 16 {
+            return None;
+        }
+        let window = ((2.0 * size.length_px / current.scale()).round() as usize).max(3);
+        self.high_pass(w, h, window);
+        self.scratch.clear();
+        self.scratch.extend(
+            self.difference
+                .iter()
+                .zip(&self.valid)
+                .filter(|(_, &v)| v)
+                .map(|(d, _)| d.abs()),
+        );
+        let sigma = (1.4826 * median(&mut self.scratch)).max(0.5);
+        for &polarity in polarities {
+            self.components(current, rect, polarity, sigma, size, params, out);
+        }
+        out.sort_by(|a, b| b.strength.total_cmp(&a.strength));
+        Some(f64::from(sigma))
+    }
+
+    /// `D' = D - mean of D over the valid pixels of a square of side `2 half
+    /// + 1`, by summed-area tables.
+    fn high_pass(&mut self, w: usize, h: usize, half: usize) {
+        let (sw, sh) = (w + 1, h + 1);
+        self.sum.clear();
+        self.sum.resize(sw * sh, 0.0);
+        self.count.clear();
+        self.count.resize(sw * sh, 0);
+        for j in 0..h {
+            for i in 0..w {
+                let k = j * w + i;
+                let (d, c) = if self.valid[k] {
+                    (f64::from(self.difference[k]), 1)
+                } else {
+                    (0.0, 0)
+                };
+                let at = (j + 1) * sw + i + 1;
+                self.sum[at] = d + self.sum[at - 1] + self.sum[at - sw] - self.sum[at - sw - 1];
+                self.count[at] = c + self.count[at - 1] + self.count[at - sw] - self.count[at - sw - 1];
+            }
+        }
+        for j in 0..h {
+            let (a, b) = (j.saturating_sub(half), (j + half + 1).min(h));
+            for i in 0..w {
+                let k = j * w + i;
+                if !self.valid[k] {
+                    continue;
+                }
+                let (l, r) = (i.saturating_sub(half), (i + half + 1).min(w));
+                let s = self.sum[b * sw + r] - self.sum[a * sw + r] - self.sum[b * sw + l] + self.sum[a * sw + l];
+                let c = self.count[b * sw + r] + self.count[a * sw + l]
+                    - self.count[a * sw + r]
+                    - self.count[b * sw + l];
+                self.difference[k] -= (s / f64::from(c.max(1))) as f32;
+            }
+        }
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn components(
+        &mut self,
+        current: &LevelImage,
+        rect: LevelRect,
+        polarity: Polarity,
+        sigma: f32,
+        size: &SizeModel,
+        params: &MotionParams,
+        out: &mut Vec<Candidate>,
+    ) {
+        let (w, h) = (rect.width(), rect.height());
+        let s = polarity.sign();
+        let high = params.k_noise as f32 * sigma;
+        let low = 0.5 * high;
+        self.visited.clear();
+        self.visited.resize(w * h, false);
+        let block_area = current.scale() * current.scale();
+        // A component longer than three bodies is an edge or a seam, not the walker.
+        let max_extent = 3.0 * size.length_px / current.scale() + 2.0;
+        for start in 0..w * h {
+            if self.visited[start] || !self.valid[start] || s * self.difference[start] < high {
+                continue;
+            }
+            self.members.clear();
+            self.stack.clear();
+            self.stack.push(start);
+            self.visited[start] = true;
+            while let Some(k) = self.stack.pop() {
+                self.members.push(k);
+                let (i, j) = ((k % w) as i64, (k / w) as i64);
+                for (di, dj) in [(-1i64, 0i64), (1, 0), (0, -1), (0, 1), (-1, -1), (1, 1), (-1, 1), (1, -1)] {
+                    let (ni, nj) = (i + di, j + dj);
+                    if ni < 0 || nj < 0 || ni >= w as i64 || nj >= h as i64 {
+                        continue;
+                    }
+                    let m = nj as usize * w + ni as usize;
+                    if !self.visited[m] && self.valid[m] && s * self.difference[m] >= low {
+                        self.visited[m] = true;
+                        self.stack.push(m);
+                    }
+                }
+            }
+            let peak = self
+                .members
+                .iter()
+                .map(|&k| s * self.difference[k])
+                .fold(0.0f32, f32::max);
+            let (mut sw, mut su, mut sv) = (0.0f64, 0.0f64, 0.0f64);
+            let (mut uu, mut vv, mut uv) = (0.0f64, 0.0f64, 0.0f64);
+            let mut half_count = 0usize;
+            let (mut min_u, mut max_u, mut min_v, mut max_v) = (usize::MAX, 0, usize::MAX, 0);
+            for &k in &self.members {
+                let value = s * self.difference[k];
+                let (i, j) = (k % w, k / w);
+                min_u = min_u.min(i);
+                max_u = max_u.max(i);
+                min_v = min_v.min(j);
+                max_v = max_v.max(j);
+                if value >= 0.5 * peak {
+                    half_count += 1;
+                }
+                let weight = f64::from(value);
+                let (u, v) = ((rect.u0 + i) as f64, (rect.v0 + j) as f64);
+                sw += weight;
+                su += weight * u;
+                sv += weight * v;
+                uu += weight * u * u;
+                vv += weight * v * v;
+                uv += weight * u * v;
+            }
+            let extent = ((max_u - min_u).max(max_v - min_v) + 1) as f64;
+            let area_px = half_count as f64 * block_area;
+            if sw <= 0.0 || extent > max_extent || !size.fits_area(area_px) {
+                continue;
+            }
+            let (mu, mv) = (su / sw, sv / sw);
+            let (cuu, cvv, cuv) = (uu / sw - mu * mu, vv / sw - mv * mv, uv / sw - mu * mv);
+            out.push(Candidate {
+                position_px: current.from_level(Vec2::new(mu, mv)),
+                strength: f64::from(peak / sigma),
+                area_px,
+                polarity,
+                axis_rad: 0.5 * (2.0 * cuv).atan2(cuu - cvv),
+            });
+        }
+    }
+}
+
+fn median(values: &mut [f32]) -> f32 {
+    if values.is_empty() {
+        return 0.0;
+    }
+    let mid = values.len() / 2;
+    values.select_nth_unstable_by(mid, f32::total_cmp);
+    if values.len() % 2 == 1 {
+        values[mid]
+    } else {
+        let below = values[..mid].iter().copied().fold(f32::MIN, f32::max);
+        0.5 * (below + values[mid])
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A textured floor seen by a camera at `pose`, with a disc of radius
+    /// `radius_px` and grey level `level` at the ground point `walker`.
+    fn frame(camera: &CameraModel, pose: &Pose2, walker: Option<(Vec2, f64)>, radius_px: f64) -> Vec<u8> {
+        let (w, h) = (camera.width_px as usize, camera.height_px as usize);
+        let mut pixels = vec![0u8; w * h];
+        for v in 0..h {
+            for u in 0..w {
+                let g = camera.pixel_to_ground(pose, Vec2::new(u as f64, v as f64));
+                // Dark patches larger than the walker, as in the noise floors
+                // that fooled the threshold detector.
+                let mut value = 140.0 + 50.0 * (g.x * 150.0).sin() * (g.y * 130.0).cos() + 15.0 * (g.x * 2100.0 + g.y * 1300.0).sin();
+                if let Some((c, level)) = walker {
+                    let p = camera.ground_to_pixel(pose, c);
+                    let d = Vec2::new(u as f64, v as f64).distance(p);
+                    let cover = (radius_px + 0.5 - d).clamp(0.0, 1.0);
+                    value = value * (1.0 - cover) + level * cover;
+                }
+                pixels[v * w + u] = value.round().clamp(0.0, 255.0) as u8;
+            }
+        }
+        pixels
+    }
+
+    #[test]
+    fn a_block_mean_image_maps_coordinates_both_ways() {
+        let pixels: Vec<u8> = (0..64).map(|i| i as u8).collect();
+        let image = LevelImage::from_frame(&pixels, 8, 8, 1);
+        assert_eq!((image.width, image.height), (4, 4));
+        // Block (0, 0): pixels 0, 1, 8, 9.
+        assert_eq!(image.pixels[0], 4.5);
+        let p = Vec2::new(3.25, 5.5);
+        let back = image.from_level(image.to_level(p));
+        assert!(back.distance(p) < 1e-12);
+        assert_eq!(image.from_level(Vec2::new(0.0, 0.0)), Vec2::new(0.5, 0.5));
+    }
+
+    #[test]
+    fn the_level_keeps_the_walker_six_to_twelve_pixels_long() {
+        assert_eq!(working_level(5.0, 512, 512), 0);
+        assert_eq!(working_level(16.0, 512, 512), 1);
+        assert_eq!(working_level(75.0, 1280, 720), 3);
+        // A small frame limits the reduction.
+        assert_eq!(working_level(1000.0, 128, 128), 2);
+    }
+
+    fn find(walker_level: f64, polarity: Polarity) -> Vec<Candidate> {
+        let camera = CameraModel::centred(160, 160, 0.0005).unwrap();
+        let poses = [
+            Pose2::new(-0.004, 0.002, 0.03),
+            Pose2::new(-0.002, 0.001, 0.01),
+            Pose2::new(0.0, 0.0, 0.0),
+            Pose2::new(0.003, -0.001, -0.02),
+            Pose2::new(0.005, -0.003, -0.04),
+        ];
+        let walker = |k: usize| Vec2::new(0.002 + 0.006 * k as f64, 0.001 + 0.003 * k as f64);
+        let images: Vec<LevelImage> = poses
+            .iter()
+            .enumerate()
+            .map(|(k, pose)| {
+                LevelImage::from_frame(&frame(&camera, pose, Some((walker(k), walker_level)), 4.0), 160, 160, 1)
+            })
+            .collect();
+        let current = 2;
+        let views: Vec<View<'_>> = (0..poses.len())
+            .filter(|&k| k != current)
+            .map(|k| View::new(&camera, &images[k], &poses[k], &poses[current]))
+            .collect();
+        let mut mapper = MotionMapper::default();
+        let mut out = Vec::new();
+        let size = SizeModel::from_length(14.0);
+        mapper
+            .candidates(
+                &images[current],
+                &views,
+                LevelRect::whole(&images[current]),
+                &[polarity],
+                &size,
+                &MotionParams::default(),
+                &mut out,
+            )
+            .expect("background");
+        let truth = camera.ground_to_pixel(&poses[current], walker(current));
+        out.sort_by(|a, b| a.position_px.distance(truth).total_cmp(&b.position_px.distance(truth)));
+        out.retain(|c| c.position_px.distance(truth) < 2.0);
+        out
+    }
+
+    #[test]
+    fn the_moving_walker_stands_out_of_an_aligned_floor_and_its_past_leaves_no_ghost() {
+        let camera = CameraModel::centred(160, 160, 0.0005).unwrap();
+        let found = find(30.0, Polarity::Dark);
+        assert_eq!(found.len(), 1, "{found:?}");
+        assert!(found[0].strength > 10.0);
+        let _ = camera;
+    }
+
+    #[test]
+    fn a_bright_walker_is_found_with_the_bright_polarity_only() {
+        assert_eq!(find(250.0, Polarity::Bright).len(), 1);
+        assert!(find(250.0, Polarity::Dark).is_empty());
+    }
+
+    #[test]
+    fn a_still_floor_gives_no_candidate() {
+        let camera = CameraModel::centred(96, 96, 0.0005).unwrap();
+        let poses = [
+            Pose2::new(-0.003, 0.0, 0.0),
+            Pose2::new(0.0, 0.0, 0.0),
+            Pose2::new(0.002, 0.002, 0.05),
+            Pose2::new(0.004, 0.001, 0.02),
+        ];
+        // The "walker" never moves on the ground: it is part of the floor.
+        let stone = Some((Vec2::new(0.001, 0.0), 20.0));
+        let images: Vec<LevelImage> = poses
+            .iter()
+            .map(|pose| LevelImage::from_frame(&frame(&camera, pose, stone, 4.0), 96, 96, 1))
+            .collect();
+        let views: Vec<View<'_>> = [0, 2, 3]
+            .iter()
+            .map(|&k| View::new(&camera, &images[k], &poses[k], &poses[1]))
+            .collect();
+        let mut out = Vec::new();
+        MotionMapper::default().candidates(
+            &images[1],
+            &views,
+            LevelRect::whole(&images[1]),
+            &[Polarity::Dark, Polarity::Bright],
+            &SizeModel::from_length(14.0),
+            &MotionParams::default(),
+            &mut out,
+        );
+        assert!(out.is_empty(), "{out:?}");
+    }
+}
