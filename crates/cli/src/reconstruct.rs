@@ -6,7 +6,7 @@
 use std::path::PathBuf;
 
 use anyhow::Context;
-use reconstruct::{output, CameraSource, Corrections, ReconstructParams};
+use reconstruct::{output, CameraSource, Corrections, PolarityChoice, ReconstructParams};
 
 use crate::output::prepare_dir;
 
@@ -18,8 +18,9 @@ pub struct Args {
     #[arg(long, value_name = "DIR")]
     out: PathBuf,
     /// Camera trajectory that places the walker: wheel odometry, visual odometry, or both fused.
-    #[arg(long, value_enum, default_value = "fused")]
-    camera: Camera,
+    /// (Default: fused, or the --config file's `camera`.)
+    #[arg(long, value_enum)]
+    camera: Option<Camera>,
     /// CSV `frame,u,v` (or `frame,absent`) of hand corrections, applied on top of detection.
     #[arg(long, value_name = "FILE")]
     corrections: Option<PathBuf>,
@@ -29,6 +30,25 @@ pub struct Args {
     /// Footage only: frames per second.
     #[arg(long, value_name = "F")]
     fps: Option<f64>,
+    /// Settings in TOML: `[detection]` (walker_length_mm, polarity,
+    /// view_offsets_s, ...), `[vo]`, `[fusion]`, `[refine]`; see
+    /// docs/reconstruction.md. Flags given here override the file.
+    #[arg(long, value_name = "FILE")]
+    config: Option<PathBuf>,
+    /// The walker's body length, mm (default 12, an Atta worker); every
+    /// pixel size of the detection follows from it and the scale.
+    #[arg(long, value_name = "MM")]
+    walker_length_mm: Option<f64>,
+    /// Whether the walker is darker or brighter than the floor (default: found).
+    #[arg(long, value_enum)]
+    polarity: Option<PolarityArg>,
+    /// Where the walker is in the start frame, pixels (column, row); without
+    /// it the walker is the thing that moves against the floor.
+    #[arg(long, value_name = "U,V", value_parser = parse_pixel)]
+    start_pixel: Option<[f64; 2]>,
+    /// The frame index --start-pixel refers to (default 0).
+    #[arg(long, value_name = "N", requires = "start_pixel")]
+    start_frame: Option<u64>,
     /// Skip the second pass that measures the walker against a background
     /// from neighbouring frames aligned by the camera's motion.
     #[arg(long)]
@@ -45,6 +65,27 @@ pub struct Args {
 }
 
 #[derive(Clone, Copy, clap::ValueEnum)]
+enum PolarityArg {
+    Auto,
+    Dark,
+    Bright,
+}
+
+fn parse_pixel(text: &str) -> Result<[f64; 2], String> {
+    let parts: Vec<&str> = text.split(',').map(str::trim).collect();
+    let [u, v] = parts[..] else {
+        return Err(format!("`{text}`: give the pixel as U,V (column,row), e.g. 256,240"));
+    };
+    let number = |s: &str| {
+        s.parse::<f64>()
+            .ok()
+            .filter(|x| x.is_finite())
+            .ok_or_else(|| format!("`{s}` is not a number"))
+    };
+    Ok([number(u)?, number(v)?])
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
 enum Camera {
     Ro,
     Mvo,
@@ -56,17 +97,40 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         Some(path) => Corrections::load(path)?,
         None => Corrections::default(),
     };
-    let camera = match args.camera {
+    let camera = args.camera.map(|camera| match camera {
         Camera::Ro => CameraSource::Ro,
         Camera::Mvo => CameraSource::Mvo,
         Camera::Fused => CameraSource::Fused,
+    });
+    let mut params = match &args.config {
+        Some(path) => ReconstructParams::load(path)?,
+        None => ReconstructParams::default(),
     };
-    let mut params = ReconstructParams {
-        camera,
-        threads: args.threads,
-        ..ReconstructParams::default()
-    };
-    params.refine.enabled = !args.no_refine;
+    if let Some(camera) = camera {
+        params.camera = camera;
+    }
+    params.threads = args.threads;
+    if args.no_refine {
+        params.refine.enabled = false;
+    }
+    if let Some(mm) = args.walker_length_mm {
+        params.detection.walker_length_mm = mm;
+    }
+    if let Some(polarity) = args.polarity {
+        params.detection.polarity = match polarity {
+            PolarityArg::Auto => PolarityChoice::Auto,
+            PolarityArg::Dark => PolarityChoice::Dark,
+            PolarityArg::Bright => PolarityChoice::Bright,
+        };
+    }
+    if let Some(pixel) = args.start_pixel {
+        params.detection.start_pixel = Some(pixel);
+        params.detection.start_frame = args.start_frame.unwrap_or(0);
+    }
+    params
+        .detection
+        .validate()
+        .context("check --walker-length-mm and --start-pixel")?;
     let is_recording = args.input.is_file()
         && std::fs::File::open(&args.input)
             .and_then(|mut f| {

@@ -47,6 +47,21 @@ pub enum ReconstructError {
         first: u64,
         last: u64,
     },
+    #[error("{path}:{line}: {key}: {message}")]
+    Config {
+        path: PathBuf,
+        line: usize,
+        key: String,
+        message: String,
+    },
+    #[error("{path}: the start pixel ({u_px}, {v_px}) is outside the {width_px}x{height_px} frame")]
+    StartPixelOutside {
+        path: PathBuf,
+        u_px: f64,
+        v_px: f64,
+        width_px: u32,
+        height_px: u32,
+    },
     #[error("invalid parameter {name}: {message}")]
     InvalidParameter { name: &'static str, message: String },
     #[error("vision: {0}")]

@@ -67,6 +67,52 @@ pub struct ReconstructParams {
     pub threads: usize,
 }
 
+impl ReconstructParams {
+    /// Reads a TOML file of any subset of these settings (`camera`,
+    /// `threads`, `[detection]`, `[vo]`, `[fusion]`, `[refine]`), the rest
+    /// default; an unknown key or a bad value is an error naming the file,
+    /// the line and the key.
+    pub fn load(path: &Path) -> Result<Self, ReconstructError> {
+        let text = std::fs::read_to_string(path).map_err(|source| ReconstructError::Io {
+            path: path.to_path_buf(),
+            action: "read the configuration",
+            source,
+        })?;
+        Self::parse(&text, path)
+    }
+
+    /// [`ReconstructParams::load`] on text already read from `path`.
+    pub fn parse(text: &str, path: &Path) -> Result<Self, ReconstructError> {
+        let error = |line: usize, key: String, message: String| ReconstructError::Config {
+            path: path.to_path_buf(),
+            line,
+            key,
+            message,
+        };
+        let spans = toml::de::DeTable::parse(text).map_err(|e| {
+            let line = e.span().map_or(1, |s| config::line_of(text, s.start));
+            error(line, "syntax".to_string(), e.message().trim().to_string())
+        })?;
+        let params: Self = toml::from_str(text).map_err(|e| {
+            let offset = e.span().map_or(0, |s| s.start);
+            let key = config::dotted_key_at(spans.get_ref(), offset).unwrap_or_else(|| "(file)".to_string());
+            error(config::line_of(text, offset), key, e.message().trim().to_string())
+        })?;
+        let key_error = |key: &str, e: ReconstructError| {
+            error(config::key_line(spans.get_ref(), text, key), key.to_string(), e.to_string())
+        };
+        if let Err(e) = params.detection.validate() {
+            let key = match &e {
+                ReconstructError::InvalidParameter { name, .. } => name.to_string(),
+                _ => "detection".to_string(),
+            };
+            return Err(key_error(&key, e));
+        }
+        params.vo.validate().map_err(|e| key_error("vo", e.into()))?;
+        Ok(params)
+    }
+}
+
 impl Default for ReconstructParams {
     fn default() -> Self {
         Self {
@@ -281,7 +327,7 @@ pub fn reconstruct(
             CameraSource::Fused => fused[k].pose,
         })
         .collect();
-    let anchors = anchors(path, &params.detection, corrections, &frame_indices)?;
+    let anchors = anchors(path, &camera_model, &params.detection, corrections, &frame_indices)?;
     let absent: Vec<bool> = frame_indices
         .iter()
         .map(|f| matches!(corrections.by_frame.get(f), Some(Correction::Absent)))
@@ -385,6 +431,7 @@ pub fn reconstruct(
 /// (if given) and every correction that places it.
 fn anchors(
     path: &Path,
+    camera: &CameraModel,
     detection: &DetectionParams,
     corrections: &Corrections,
     frame_indices: &[u64],
@@ -402,6 +449,16 @@ fn anchors(
         })
         .collect();
     if let Some([u, v]) = detection.start_pixel {
+        let calibration = camera;
+        if !(u >= 0.0 && v >= 0.0 && u <= f64::from(calibration.width_px) - 1.0 && v <= f64::from(calibration.height_px) - 1.0) {
+            return Err(ReconstructError::StartPixelOutside {
+                path: path.to_path_buf(),
+                u_px: u,
+                v_px: v,
+                width_px: calibration.width_px,
+                height_px: calibration.height_px,
+            });
+        }
         let position = position_of(detection.start_frame).ok_or_else(|| ReconstructError::NoStartFrame {
             path: path.to_path_buf(),
             frame: detection.start_frame,
