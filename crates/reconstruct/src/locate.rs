@@ -270,19 +270,35 @@ impl<'a> Locator<'a> {
 
     /// The frames seen from frame `k`: about each offset before and after,
     /// snapped to the grid so that consecutive frames share their views.
+    /// Near the ends of the input, where one side runs out, longer offsets
+    /// on the other side make up the number (clamping to the first or last
+    /// frame would give views too close in time, the walker still in them).
     fn view_positions(&self, k: usize) -> Vec<usize> {
         let n = self.frames() as i64;
         let grid = self.grid as i64;
-        let mut out: Vec<usize> = Vec::with_capacity(2 * self.view_offsets.len());
-        for &offset in &self.view_offsets {
+        let shortest = self.view_offsets[0] as i64;
+        let longest = self.view_offsets.last().copied().unwrap_or(1) as i64;
+        let wanted = 2 * self.view_offsets.len();
+        let mut out: Vec<usize> = Vec::with_capacity(wanted);
+        let add = |offset: i64, out: &mut Vec<usize>| {
             for sign in [-1i64, 1] {
-                let target = k as i64 + sign * offset as i64;
-                let snapped = ((target as f64 / grid as f64).round() as i64 * grid).clamp(0, n - 1);
-                let gap = (snapped - k as i64).unsigned_abs() as usize;
-                if gap * 2 >= self.view_offsets[0] && !out.contains(&(snapped as usize)) {
+                let target = k as i64 + sign * offset;
+                let snapped = (target as f64 / grid as f64).round() as i64 * grid;
+                if !(0..n).contains(&snapped) || 2 * (snapped - k as i64).abs() < shortest {
+                    continue;
+                }
+                if !out.contains(&(snapped as usize)) {
                     out.push(snapped as usize);
                 }
             }
+        };
+        for &offset in &self.view_offsets {
+            add(offset as i64, &mut out);
+        }
+        let mut extra = longest + shortest.max(grid);
+        while out.len() < wanted && extra <= 4 * longest {
+            add(extra, &mut out);
+            extra += shortest.max(grid);
         }
         out
     }

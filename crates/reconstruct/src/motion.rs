@@ -268,7 +268,7 @@ impl Default for MotionParams {
 pub struct MotionMapper {
     difference: Vec<f32>,
     valid: Vec<bool>,
-    samples: Vec<f32>,
+    affine: Vec<[f32; 6]>,
     sum: Vec<f64>,
     count: Vec<u32>,
     scratch: Vec<f32>,
@@ -313,21 +313,38 @@ impl MotionMapper {
                 Similarity2::new(m.scale, m.angle_rad, (origin.x - half) / s, (origin.y - half) / s)
             })
             .collect();
+        // Each view's motion as an affine map `q' = A q + t`, in f32, so the
+        // per-pixel cost is a few multiply-adds (no trigonometry).
+        self.affine.clear();
+        self.affine.extend(level_motions.iter().map(|m| {
+            let (sin, cos) = m.angle_rad.sin_cos();
+            [
+                (m.scale * cos) as f32,
+                (-m.scale * sin) as f32,
+                (m.scale * sin) as f32,
+                (m.scale * cos) as f32,
+                m.tx as f32,
+                m.ty as f32,
+            ]
+        }));
         let mut valid_count = 0usize;
+        let mut samples = [0.0f32; MAX_VIEWS];
         for j in 0..h {
+            let y = (rect.v0 + j) as f32;
             for i in 0..w {
-                let q = Vec2::new((rect.u0 + i) as f64, (rect.v0 + j) as f64);
-                self.samples.clear();
-                for (view, motion) in views.iter().zip(&level_motions) {
-                    let p = motion.apply(q);
-                    if let Some(value) = view.image.sample(p.x as f32, p.y as f32) {
-                        self.samples.push(value);
+                let x = (rect.u0 + i) as f32;
+                let mut count = 0usize;
+                for (view, a) in views.iter().zip(&self.affine).take(MAX_VIEWS) {
+                    let (px, py) = (a[0] * x + a[1] * y + a[4], a[2] * x + a[3] * y + a[5]);
+                    if let Some(value) = view.image.sample(px, py) {
+                        samples[count] = value;
+                        count += 1;
                     }
                 }
-                if self.samples.len() < params.min_views {
+                if count < params.min_views {
                     continue;
                 }
-                let background = median(&mut self.samples);
+                let background = small_median(&mut samples[..count]);
                 let k = j * w + i;
                 self.difference[k] = background - current.pixels[(rect.v0 + j) * current.width + rect.u0 + i];
                 self.valid[k] = true;
@@ -340,11 +357,15 @@ impl MotionMapper {
         let window = ((2.0 * size.length_px / current.scale()).round() as usize).max(3);
         self.high_pass(w, h, window);
         self.scratch.clear();
+        // The noise from a sample of the pixels: a median of thousands is
+        // as good as one of all of them.
+        let stride = (valid_count / 4096).max(1);
         self.scratch.extend(
             self.difference
                 .iter()
                 .zip(&self.valid)
                 .filter(|(_, &v)| v)
+                .step_by(stride)
                 .map(|(d, _)| d.abs()),
         );
         let sigma = (1.4826 * median(&mut self.scratch)).max(0.5);
@@ -479,6 +500,28 @@ impl MotionMapper {
                 axis_rad: 0.5 * (2.0 * cuv).atan2(cuu - cvv),
             });
         }
+    }
+}
+
+/// At most this many views are used (`detection.view_offsets_s` has at
+/// most 16 offsets, each giving a view before and after).
+pub const MAX_VIEWS: usize = 32;
+
+/// The median of a few values, by insertion sort (the mean of the middle
+/// two for an even count).
+fn small_median(values: &mut [f32]) -> f32 {
+    for i in 1..values.len() {
+        let mut j = i;
+        while j > 0 && values[j - 1] > values[j] {
+            values.swap(j - 1, j);
+            j -= 1;
+        }
+    }
+    let n = values.len();
+    if n % 2 == 1 {
+        values[n / 2]
+    } else {
+        0.5 * (values[n / 2 - 1] + values[n / 2])
     }
 }
 
