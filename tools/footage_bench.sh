@@ -1,0 +1,68 @@
+#!/bin/sh
+# The footage bench of docs/footage.md: makes the footage classes, one after
+# the other, and runs the yupi baseline on each and on shared/footage/noise-floor.
+#
+#   tools/footage_bench.sh make [BENCH_DIR]     # default /work/footage-bench
+#   tools/footage_bench.sh yupi [BENCH_DIR]     # writes BENCH_DIR/yupi-results.json
+#   tools/footage_bench.sh fixture              # remakes data/footage/ (the CI fixture)
+#
+# Needs tools/.venv (tools/requirements-footage.txt).
+set -e
+cd "$(dirname "$0")/.."
+PY=tools/.venv/bin/python
+BENCH=${2:-/work/footage-bench}
+NOISE_FLOOR=${NOISE_FLOOR:-../shared/footage/noise-floor}
+CLASSES="brick-ant-jpeg grass-ir vignette-drift low-contrast hires rotating woodlouse-gravel"
+
+seed_of() {
+    case $1 in
+        brick-ant-jpeg) echo 11 ;;
+        grass-ir) echo 12 ;;
+        vignette-drift) echo 13 ;;
+        low-contrast) echo 14 ;;
+        hires) echo 15 ;;
+        rotating) echo 16 ;;
+        woodlouse-gravel) echo 17 ;;
+    esac
+}
+
+case "$1" in
+make)
+    for c in $CLASSES; do
+        $PY tools/footage_gen.py --preset "$c" --seed "$(seed_of "$c")" --out "$BENCH/$c"
+    done
+    ;;
+yupi)
+    mkdir -p "$BENCH/yupi"
+    for c in noise-floor $CLASSES; do
+        if [ "$c" = noise-floor ]; then dir=$NOISE_FLOOR; else dir=$BENCH/$c; fi
+        for a in color template; do
+            $PY tools/yupi_footage_baseline.py "$dir" --algorithm $a --json-out "$BENCH/yupi/$c-$a.json"
+        done
+    done
+    $PY - "$BENCH" <<'EOF'
+import glob, json, os, sys
+bench = sys.argv[1]
+rows = [json.load(open(p)) for p in sorted(glob.glob(os.path.join(bench, "yupi", "*.json")))]
+with open(os.path.join(bench, "yupi-results.json"), "w") as f:
+    json.dump(rows, f, indent=1)
+    f.write("\n")
+for r in rows:
+    fin = "-" if r["final_mm"] is None else f"{r['final_mm']:.1f}"
+    print(f"{r['footage']:18s} {r['algorithm']:34s} rms {r['rms_mm']:8.2f} final {fin:>8s} "
+          f"max {r['max_mm']:8.1f} px {r.get('pixel_rms_px', float('nan')):7.2f} "
+          f"done {r['completed']!s:5s} fps {r['fps']:6.1f}")
+EOF
+    ;;
+fixture)
+    rm -rf data/footage/brick-ant-jpeg data/footage/grass-ir
+    $PY tools/footage_gen.py --preset brick-ant-jpeg --seed 21 --width 256 --height 256 --frames 150 \
+        --out data/footage/brick-ant-jpeg
+    $PY tools/footage_gen.py --preset grass-ir --seed 22 --width 160 --height 160 --frames 150 \
+        --floor-m-per-px 0.00127 --jpeg 75 --noise 1.2 --out data/footage/grass-ir
+    ;;
+*)
+    echo "usage: $0 make|yupi|fixture [BENCH_DIR]" >&2
+    exit 2
+    ;;
+esac
