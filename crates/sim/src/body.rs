@@ -10,9 +10,18 @@
 //! first-order approximation for the ellipses, exact for the legs) and `p`
 //! the pixel size; only the body's bounding box (about 25 x 25 pixels) is
 //! visited, so drawing costs a few microseconds.
+//!
+//! With `sprite` set, a picture of the animal is drawn instead
+//! ([`crate::sprite`]): scaled to `sprite_length_mm`, turned to the heading,
+//! alpha-composited (or, without alpha, multiplied) over the floor, its
+//! coverage centroid on the reference point. The shape keys above
+//! (`length_m`, `width_m`, `level`, `legs`) then describe only the drawn body.
+
+use std::path::PathBuf;
 
 use serde::{Deserialize, Serialize};
 
+use crate::sprite::SpriteBody;
 use crate::validate::{grey_level, positive};
 use crate::SimError;
 use geometry::{CameraModel, Pose2, Vec2};
@@ -28,6 +37,26 @@ pub struct BodyParams {
     pub level: f64,
     /// Draw three pairs of legs.
     pub legs: bool,
+    /// A picture of the walker (PNG or JPEG; a path relative to the scenario
+    /// file, or `builtin:NAME`) drawn instead of the shape; empty for none.
+    pub sprite: PathBuf,
+    /// The sprite's body length on the ground, millimetres.
+    pub sprite_length_mm: f64,
+    /// The body's length in the sprite, its pixels; 0 takes the extent of
+    /// its opaque pixels along the head's direction.
+    pub sprite_body_px: f64,
+    /// Where the head points in the sprite, degrees counter-clockwise from
+    /// the picture's +column (rows run down: 90 is up).
+    pub sprite_heading_deg: f64,
+    /// Multiplies the sprite's grey levels before any inversion (a darker
+    /// or lighter animal than the picture's); sprites with alpha only.
+    pub sprite_gain: f64,
+    /// Lighten instead of darken (grey levels inverted): an animal that
+    /// shines under infrared light.
+    pub sprite_invert: bool,
+    /// The walker's reference point in the sprite, `[column, row]` pixels
+    /// (pixel centres at integers); empty takes the centroid of its coverage.
+    pub sprite_centre_px: Vec<f64>,
 }
 
 impl Default for BodyParams {
@@ -37,12 +66,37 @@ impl Default for BodyParams {
             width_m: 0.0032,
             level: 28.0,
             legs: true,
+            sprite: PathBuf::new(),
+            sprite_length_mm: 10.0,
+            sprite_body_px: 0.0,
+            sprite_heading_deg: 0.0,
+            sprite_gain: 1.0,
+            sprite_invert: false,
+            sprite_centre_px: Vec::new(),
         }
     }
 }
 
 impl BodyParams {
+    /// Whether a sprite replaces the drawn shape.
+    pub fn has_sprite(&self) -> bool {
+        !self.sprite.as_os_str().is_empty()
+    }
+
+    /// Checks every value, and that the sprite, if any, can be read and
+    /// has something opaque in it.
     pub fn validate(&self) -> Result<(), SimError> {
+        self.validate_shape()?;
+        if self.has_sprite() {
+            SpriteBody::load(self, geometry::CameraModel::default().m_per_px)?;
+        }
+        Ok(())
+    }
+
+    /// Checks the values of the drawn shape and the sprite's keys, without
+    /// reading the sprite.
+    fn validate_shape(&self) -> Result<(), SimError> {
+        SpriteBody::validate_values(self)?;
         positive("body.length_m", self.length_m)?;
         positive("body.width_m", self.width_m)?;
         if self.width_m > self.length_m {
@@ -90,11 +144,37 @@ pub struct WalkerBody {
     level: f64,
     /// Distance from the origin that encloses the whole silhouette, metres.
     reach_m: f64,
+    /// The picture drawn instead of the shape, if any.
+    sprite: Option<SpriteBody>,
 }
 
 impl WalkerBody {
+    /// The drawn body of `params`; a sprite needs the camera's scale
+    /// ([`WalkerBody::for_camera`]) and is refused here.
     pub fn new(params: &BodyParams) -> Result<Self, SimError> {
-        params.validate()?;
+        if params.has_sprite() {
+            return Err(SimError::invalid(
+                "body.sprite",
+                "a sprite is prefiltered for a camera: build the body with WalkerBody::for_camera",
+            ));
+        }
+        Self::shape(params)
+    }
+
+    /// The body of `params` as `camera` will see it: the sprite, if any,
+    /// prefiltered for the camera's pixel size.
+    pub fn for_camera(params: &BodyParams, camera: &CameraModel) -> Result<Self, SimError> {
+        let mut body = Self::shape(params)?;
+        if params.has_sprite() {
+            let sprite = SpriteBody::load(params, camera.m_per_px)?;
+            body.reach_m = sprite.reach_m();
+            body.sprite = Some(sprite);
+        }
+        Ok(body)
+    }
+
+    fn shape(params: &BodyParams) -> Result<Self, SimError> {
+        params.validate_shape()?;
         let l = params.length_m;
         let w = params.width_m / 2.0;
         let segments = [
@@ -136,6 +216,7 @@ impl WalkerBody {
             legs,
             level: params.level,
             reach_m: 0.0,
+            sprite: None,
         };
         let centroid = body.silhouette_centroid(l);
         for s in &mut body.segments {
@@ -149,8 +230,17 @@ impl WalkerBody {
         Ok(body)
     }
 
-    /// Whether a point of the body frame is on the animal.
+    /// The sprite drawn instead of the shape, if any.
+    pub fn sprite(&self) -> Option<&SpriteBody> {
+        self.sprite.as_ref()
+    }
+
+    /// Whether a point of the body frame is on the animal (for a sprite:
+    /// where its prefiltered coverage is over one half).
     pub fn covers(&self, p: Vec2) -> bool {
+        if let Some(sprite) = &self.sprite {
+            return sprite.sample(p).0 > 0.5;
+        }
         self.segments.iter().any(|e| {
             let a = (p.x - e.centre_x) / e.semi_along;
             let b = p.y / e.semi_across;
@@ -162,8 +252,9 @@ impl WalkerBody {
         })
     }
 
-    /// Signed distance from a body-frame point to the silhouette, metres
-    /// (negative inside): exact for the legs, first-order for the ellipses.
+    /// Signed distance from a body-frame point to the drawn silhouette,
+    /// metres (negative inside): exact for the legs, first-order for the
+    /// ellipses. Of the shape only, even where a sprite is drawn instead.
     pub fn signed_distance(&self, p: Vec2) -> f64 {
         let ellipses = self.segments.iter().map(|e| {
             let (dx, dy) = (p.x - e.centre_x, p.y);
@@ -229,6 +320,10 @@ impl WalkerBody {
         let Some(b) = self.pixel_box(camera, camera_pose, walker) else {
             return;
         };
+        if let Some(sprite) = &self.sprite {
+            sprite.draw(camera, camera_pose, walker, b, radiance);
+            return;
+        }
         let (u0, v0, u1, v1) = (b.u0 as i64, b.v0 as i64, b.u1 as i64, b.v1 as i64);
         let w = i64::from(camera.width_px);
         let to_body = walker.inverse().compose(camera_pose);

@@ -5,8 +5,14 @@
 //! integer is accepted where a number is expected). Setting `walker.model`
 //! to another model starts that section from the new model's defaults.
 //! Errors name the file, the line and the dotted key.
+//!
+//! The walker's sprite keys may also be written under `[walker]`
+//! (`[walker] sprite = "ant.png"`, `sprite_length_mm`, ...): they belong to
+//! `[body]` and are moved there (errors still point at the line as written).
+//! Picture paths the file sets (`floor.image`, `body.sprite`) are taken
+//! from the file's folder when relative, before the pictures are read.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use config::{key_line, line_of};
 use toml::de::DeTable;
@@ -32,7 +38,22 @@ pub(crate) fn apply(base: Scenario, text: &str, path: &Path, foreign: &[&str]) -
         toml::from_str(text).map_err(|e| error(1, "syntax", e.message().trim().to_string()))?;
     user.retain(|key, _| !foreign.contains(&key));
     let spans = spans.get_ref();
-    let line_for = |field: &str| key_line(spans, text, field);
+    let moved = move_sprite_keys(&mut user).map_err(|field| {
+        error(
+            key_line(spans, text, &field),
+            &field,
+            "given both under [walker] and under [body]".to_string(),
+        )
+    })?;
+    // Where a key was written: `walker.sprite` for a moved `body.sprite`.
+    let written = |field: &str| -> String {
+        moved
+            .iter()
+            .find(|(body, _)| body == field)
+            .map_or(field, |(_, walker)| walker.as_str())
+            .to_string()
+    };
+    let line_for = |field: &str| key_line(spans, text, &written(field));
 
     let mut merged = Table::try_from(&base).map_err(|e| error(1, "scenario", e.to_string()))?;
     if let Some(model) = user
@@ -67,7 +88,7 @@ pub(crate) fn apply(base: Scenario, text: &str, path: &Path, foreign: &[&str]) -
         &mut unlisted,
         &|field: &str, message: String| error(line_for(field), field, message),
     )?;
-    let scenario: Scenario = Value::Table(merged).try_into().map_err(|e: toml::de::Error| {
+    let mut scenario: Scenario = Value::Table(merged).try_into().map_err(|e: toml::de::Error| {
         let message = e.message().trim().to_string();
         // A key the preset leaves unset (an optional one) or an unknown one:
         // point at the first such key the message names.
@@ -81,11 +102,67 @@ pub(crate) fn apply(base: Scenario, text: &str, path: &Path, foreign: &[&str]) -
             None => error(1, "scenario", message),
         }
     })?;
+    let folder = path.parent().unwrap_or(Path::new(""));
+    let sets = |table: &str, key: &str| user.get(table).and_then(|t| t.get(key)).is_some();
+    if sets("floor", "image") {
+        relative_to(&mut scenario.floor.image, folder);
+    }
+    if sets("body", "sprite") {
+        relative_to(&mut scenario.body.sprite, folder);
+    }
     scenario.validate().map_err(|e| match e {
-        SimError::InvalidParameter { field, message } => error(line_for(&field), &field, message),
+        SimError::InvalidParameter { field, message } => error(line_for(&field), &written(&field), message),
         other => other,
     })?;
     Ok(scenario)
+}
+
+/// The sprite keys a user may write under `[walker]`.
+const SPRITE_KEYS: [&str; 7] = [
+    "sprite",
+    "sprite_length_mm",
+    "sprite_body_px",
+    "sprite_heading_deg",
+    "sprite_gain",
+    "sprite_invert",
+    "sprite_centre_px",
+];
+
+/// Moves `walker.sprite*` keys of `user` to `body`; returns the pairs
+/// (`body.KEY`, `walker.KEY`) moved, or the key given in both tables.
+fn move_sprite_keys(user: &mut Table) -> Result<Vec<(String, String)>, String> {
+    let mut taken = Vec::new();
+    if let Some(Value::Table(walker)) = user.get_mut("walker") {
+        for key in SPRITE_KEYS {
+            if let Some(value) = walker.remove(key) {
+                taken.push((key, value));
+            }
+        }
+    }
+    if taken.is_empty() {
+        return Ok(Vec::new());
+    }
+    let body = user.entry("body").or_insert_with(|| Value::Table(Table::new()));
+    let Value::Table(body) = body else {
+        return Err("body".to_string());
+    };
+    let mut moved = Vec::new();
+    for (key, value) in taken {
+        if body.contains_key(key) {
+            return Err(format!("body.{key}"));
+        }
+        body.insert(key.to_string(), value);
+        moved.push((format!("body.{key}"), format!("walker.{key}")));
+    }
+    Ok(moved)
+}
+
+/// Makes a relative picture path relative to `folder` (not `builtin:` names).
+fn relative_to(path: &mut PathBuf, folder: &Path) {
+    let builtin = path.to_string_lossy().starts_with(crate::picture::BUILTIN_PREFIX);
+    if !builtin && !path.as_os_str().is_empty() && path.is_relative() {
+        *path = folder.join(&*path);
+    }
 }
 
 /// Merges `user` into `into`. Keys absent from `into` are refused if `into`
@@ -203,6 +280,123 @@ mod tests {
         assert!(matches!(s.walker, WalkerParams::Levy(_)));
         let (line, field, _) = scenario_error("[walker]\nmodel = \"bee\"\n");
         assert_eq!((line, field.as_str()), (2, "walker.model"));
+    }
+
+    /// A fresh folder for a test's files.
+    fn folder(name: &str) -> PathBuf {
+        let dir = std::env::temp_dir().join(format!("walkertrack-overrides-{}-{name}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        dir
+    }
+
+    fn load_in(dir: &Path, text: &str) -> Result<Scenario, SimError> {
+        apply(Scenario::atta(), text, &dir.join("run.toml"), &[])
+    }
+
+    fn error_in(dir: &Path, text: &str) -> (usize, String, String) {
+        match load_in(dir, text) {
+            Err(SimError::Scenario {
+                line, field, message, ..
+            }) => (line, field, message),
+            other => panic!("expected a scenario error, got {other:?}"),
+        }
+    }
+
+    #[test]
+    fn pictures_are_read_from_the_files_folder_and_bad_ones_refused_with_line_and_key() {
+        let dir = folder("pictures");
+        let png = crate::picture::encode_png(4, 4, &[10, 20, 30, 40].repeat(4), None).unwrap();
+        std::fs::write(dir.join("floor.png"), &png).unwrap();
+        std::fs::write(dir.join("garbage.png"), b"not a picture at all").unwrap();
+        let s = load_in(&dir, "[floor]\nimage = \"floor.png\"\nimage_m_per_px = 0.001\n").unwrap();
+        assert_eq!(s.floor.image, dir.join("floor.png"));
+
+        let (line, field, message) = error_in(&dir, "duration_s = 5\n[floor]\nimage = \"missing.png\"\n");
+        assert_eq!((line, field.as_str()), (3, "floor.image"));
+        assert!(
+            message.contains("missing.png") && message.contains("cannot read"),
+            "{message}"
+        );
+        let (line, field, message) = error_in(&dir, "[floor]\n\nimage = \"garbage.png\"\n");
+        assert_eq!((line, field.as_str()), (3, "floor.image"));
+        assert!(message.contains("not a PNG or JPEG"), "{message}");
+        let (line, field, _) = error_in(&dir, "[floor]\nimage = \"floor.png\"\nimage_m_per_px = 0\n");
+        assert_eq!((line, field.as_str()), (3, "floor.image_m_per_px"));
+        let e = load_in(&dir, "[floor]\nimage = \"floor.png\"\nimage_m_per_px = -1\n")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.starts_with(&format!(
+                "{}:3: floor.image_m_per_px:",
+                dir.join("run.toml").display()
+            )),
+            "{e}"
+        );
+        // A misspelt key beside them is refused too.
+        let (line, field, _) = error_in(&dir, "[floor]\nimage = \"floor.png\"\nimage_scale = 2\n");
+        assert_eq!((line, field.as_str()), (3, "floor.image_scale"));
+    }
+
+    #[test]
+    fn sprite_keys_under_walker_go_to_the_body() {
+        let dir = folder("sprite");
+        let mut alpha = vec![0u8; 64];
+        for k in [18, 19, 20, 21, 26, 27, 28, 29, 34, 35, 36, 37] {
+            alpha[k] = 255;
+        }
+        let png = crate::picture::encode_png(8, 8, &[30; 64], Some(&alpha)).unwrap();
+        std::fs::write(dir.join("ant.png"), &png).unwrap();
+        let s = load_in(
+            &dir,
+            "[walker]\nspeed_m_s = 0.02\nsprite = \"ant.png\"\nsprite_length_mm = 12\n",
+        )
+        .unwrap();
+        assert_eq!(s.body.sprite, dir.join("ant.png"));
+        assert_eq!(s.body.sprite_length_mm, 12.0);
+        assert_eq!(s.body.length_m, Scenario::atta().body.length_m);
+        let (line, field, message) = error_in(&dir, "[walker]\nsprite = \"ghost.png\"\n");
+        assert_eq!((line, field.as_str()), (2, "walker.sprite"));
+        assert!(message.contains("ghost.png"), "{message}");
+        let (line, field, _) = error_in(&dir, "[walker]\nsprite = \"ant.png\"\nsprite_length_mm = 0\n");
+        assert_eq!((line, field.as_str()), (3, "walker.sprite_length_mm"));
+        let (line, field, _) = error_in(&dir, "[body]\nsprite = \"ant.png\"\nsprite_body_px = -3\n");
+        assert_eq!((line, field.as_str()), (3, "body.sprite_body_px"));
+        let (_, field, message) = error_in(
+            &dir,
+            "[walker]\nsprite = \"ant.png\"\n[body]\nsprite = \"ant.png\"\n",
+        );
+        assert_eq!(field, "body.sprite");
+        assert!(message.contains("both"), "{message}");
+    }
+
+    #[test]
+    fn camera_effects_are_checked_with_line_and_key() {
+        for (text, line, key) in [
+            ("[sensor]\njpeg_quality = 101\n", 2, "sensor.jpeg_quality"),
+            (
+                "[sensor]\n\ndefocus_sigma_px = -1\n",
+                3,
+                "sensor.defocus_sigma_px",
+            ),
+            ("[sensor]\nshadow_strength = 1.0\n", 2, "sensor.shadow_strength"),
+            ("[sensor]\nshadow_scale_m = 0\n", 2, "sensor.shadow_scale_m"),
+            (
+                "[sensor]\ngain_drift_amplitude = 1.5\n",
+                2,
+                "sensor.gain_drift_amplitude",
+            ),
+            (
+                "[sensor]\ngain_drift_period_s = 0\n",
+                2,
+                "sensor.gain_drift_period_s",
+            ),
+        ] {
+            let (l, field, _) = scenario_error(text);
+            assert_eq!((l, field.as_str()), (line, key), "{text}");
+        }
+        let s = load("[sensor]\njpeg_quality = 75\ndefocus_sigma_px = 0.8\n").unwrap();
+        assert_eq!(s.sensor.jpeg_quality, 75);
     }
 
     #[test]

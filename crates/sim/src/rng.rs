@@ -13,6 +13,8 @@ pub enum Stream {
     Slip,
     SensorNoise,
     Placement,
+    /// Shadows on the ground and the gain's drift (`sim::effects`).
+    Lighting,
 }
 
 impl Stream {
@@ -23,6 +25,7 @@ impl Stream {
             Stream::Slip => 3,
             Stream::SensorNoise => 4,
             Stream::Placement => 5,
+            Stream::Lighting => 6,
         }
     }
 }

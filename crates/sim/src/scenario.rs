@@ -13,6 +13,12 @@
 //! | `atta` | ant-like correlated walk with pauses, ~1.7 cm/s | concrete | 10 min |
 //! | `isopod` | faster, more persistent, ~2.9 cm/s | wood | 11.25 min |
 //! | `homogeneous` | ant-like | nearly uniform | 10 min |
+//! | `atta-photo` | the ant, drawn from a photograph of an insect | a brick photograph | 10 min |
+//! | `atta-ir` | the same, bright under infrared light | a gravel photograph, dark | 10 min |
+//!
+//! The two photograph presets use pictures built into the program
+//! (`builtin:NAME`, [`crate::builtin`]) and the camera effects of real
+//! footage (JPEG, uneven light, gain drift, defocus: [`crate::effects`]).
 
 use std::path::Path;
 
@@ -126,7 +132,7 @@ impl Default for Scenario {
 }
 
 /// Names of the presets, in the order they are listed to users.
-pub const PRESETS: [&str; 4] = ["lcd", "atta", "isopod", "homogeneous"];
+pub const PRESETS: [&str; 6] = ["lcd", "atta", "isopod", "homogeneous", "atta-photo", "atta-ir"];
 
 impl Scenario {
     /// A preset by name.
@@ -136,6 +142,8 @@ impl Scenario {
             "atta" => Ok(Self::atta()),
             "isopod" => Ok(Self::isopod()),
             "homogeneous" => Ok(Self::homogeneous()),
+            "atta-photo" => Ok(Self::atta_photo()),
+            "atta-ir" => Ok(Self::atta_ir()),
             _ => Err(SimError::UnknownScenario {
                 name: name.to_string(),
                 known: PRESETS.join(", "),
@@ -235,6 +243,7 @@ impl Scenario {
             width_m: 0.006,
             level: 45.0,
             legs: false,
+            ..BodyParams::default()
         };
         Self {
             floor,
@@ -253,6 +262,82 @@ impl Scenario {
         Self {
             floor,
             ..Self::base("homogeneous", 600.0, WalkerParams::Crw(CrwParams::default()))
+        }
+    }
+
+    /// The photograph of a fly from Tux Paint's stamps (no photograph of an
+    /// ant was found in the packages searched, `data/README.md`), scaled to
+    /// the ant's 10 mm body: 136 px of body, head to +x, its body's centre
+    /// (legs and wings left out) at (128.5, 114.0), as `sprites.json` says;
+    /// its grey levels halved, for an ant's dark cuticle and the fly's
+    /// light wings made as dark as the rest.
+    fn insect_sprite(invert: bool) -> BodyParams {
+        BodyParams {
+            sprite: "builtin:fly.png".into(),
+            sprite_length_mm: 10.0,
+            sprite_body_px: 136.0,
+            sprite_heading_deg: 0.0,
+            sprite_gain: 0.5,
+            sprite_invert: invert,
+            sprite_centre_px: vec![128.5, 114.0],
+            ..BodyParams::default()
+        }
+    }
+
+    /// The ant (an insect's photograph) on a photograph of brick paving,
+    /// filmed as a cheap camera would: JPEG at quality 75, mild vignetting,
+    /// soft shadows, a slow gain drift, slightly out of focus.
+    pub fn atta_photo() -> Self {
+        let floor = FloorParams {
+            image: "builtin:floor-brick.png".into(),
+            image_m_per_px: 0.0006,
+            mean_level: 140.0,
+            contrast: 1.0,
+            ..FloorParams::default()
+        };
+        let sensor = SensorParams {
+            vignetting: 0.25,
+            jpeg_quality: 75,
+            shadow_strength: 0.2,
+            shadow_scale_m: 0.3,
+            gain_drift_amplitude: 0.05,
+            gain_drift_period_s: 90.0,
+            defocus_sigma_px: 0.6,
+            ..SensorParams::default()
+        };
+        Self {
+            floor,
+            sensor,
+            body: Self::insect_sprite(false),
+            ..Self::base("atta-photo", 600.0, WalkerParams::Crw(Self::ant()))
+        }
+    }
+
+    /// Infrared: the same insect lit by infrared lamps, bright on a dark
+    /// gravel floor, through the low-contrast, noisier infrared sensor
+    /// (`sensor.infrared`), JPEG at quality 75.
+    pub fn atta_ir() -> Self {
+        let floor = FloorParams {
+            image: "builtin:floor-gravel.png".into(),
+            image_m_per_px: 0.0005,
+            mean_level: 55.0,
+            contrast: 0.6,
+            ..FloorParams::default()
+        };
+        let sensor = SensorParams {
+            infrared: true,
+            vignetting: 0.2,
+            jpeg_quality: 75,
+            shadow_strength: 0.15,
+            gain_drift_amplitude: 0.05,
+            gain_drift_period_s: 120.0,
+            ..SensorParams::default()
+        };
+        Self {
+            floor,
+            sensor,
+            body: Self::insect_sprite(true),
+            ..Self::base("atta-ir", 600.0, WalkerParams::Crw(Self::ant()))
         }
     }
 

@@ -22,6 +22,13 @@
 //! `infrared = true` gives the low-contrast look of an IR camera at night:
 //! contrast cut to 45 % about mid-grey, twice the noise, stronger vignetting.
 //!
+//! The effects of real footage ([`crate::effects`]), each off by default and
+//! bit-identical to the plain sensor when off, enter as: defocus blurs the
+//! radiance (after motion blur, before the sensor); soft ground-fixed
+//! shadows and the gain's slow drift multiply `g(u, v)`; JPEG compression
+//! acts on the finished 8-bit frame, which is encoded and decoded back (the
+//! only step that allocates per frame).
+//!
 //! Cost at rest: one pass of ~15 integer operations per pixel and one pass
 //! of float arithmetic, under 1 ms per 512 x 512 frame (see
 //! `docs/performance.md`).
@@ -29,9 +36,10 @@
 use serde::{Deserialize, Serialize};
 
 use crate::body::{PixelBox, WalkerBody};
+use crate::effects::{GaussianKernel, JpegRoundTrip, Lighting};
 use crate::floor::TextureCache;
 use crate::rng::splitmix64;
-use crate::validate::{finite, non_negative};
+use crate::validate::{finite, non_negative, positive};
 use crate::SimError;
 use geometry::{CameraModel, Pose2, Vec2};
 
@@ -50,6 +58,19 @@ pub struct SensorParams {
     pub delay_s: f64,
     pub infrared: bool,
     pub max_blur_samples: u32,
+    /// Defocus: standard deviation of the Gaussian blur, pixels (0: sharp).
+    pub defocus_sigma_px: f64,
+    /// Soft shadows fixed to the ground: the fraction of light lost in the
+    /// deepest shade (0: none; below 1).
+    pub shadow_strength: f64,
+    /// Size of the shadows' features on the ground, metres.
+    pub shadow_scale_m: f64,
+    /// Slow drift of the gain: relative amplitude (0: none; below 1).
+    pub gain_drift_amplitude: f64,
+    /// Slow drift of the gain: period, seconds.
+    pub gain_drift_period_s: f64,
+    /// JPEG quality every frame is compressed at, 1-100 (0: not compressed).
+    pub jpeg_quality: u32,
 }
 
 impl Default for SensorParams {
@@ -63,6 +84,12 @@ impl Default for SensorParams {
             delay_s: 0.030,
             infrared: false,
             max_blur_samples: 8,
+            defocus_sigma_px: 0.0,
+            shadow_strength: 0.0,
+            shadow_scale_m: 0.3,
+            gain_drift_amplitude: 0.0,
+            gain_drift_period_s: 60.0,
+            jpeg_quality: 0,
         }
     }
 }
@@ -101,6 +128,31 @@ impl SensorParams {
             return Err(SimError::invalid(
                 "sensor.max_blur_samples",
                 format!("{} must be between 1 and 16", self.max_blur_samples),
+            ));
+        }
+        if !(0.0..=8.0).contains(&self.defocus_sigma_px) {
+            return Err(SimError::invalid(
+                "sensor.defocus_sigma_px",
+                format!("{} must be between 0 and 8 pixels", self.defocus_sigma_px),
+            ));
+        }
+        for (field, value) in [
+            ("sensor.shadow_strength", self.shadow_strength),
+            ("sensor.gain_drift_amplitude", self.gain_drift_amplitude),
+        ] {
+            if !(0.0..1.0).contains(&value) {
+                return Err(SimError::invalid(field, format!("{value} must be in [0, 1)")));
+            }
+        }
+        positive("sensor.shadow_scale_m", self.shadow_scale_m)?;
+        positive("sensor.gain_drift_period_s", self.gain_drift_period_s)?;
+        if self.jpeg_quality > 100 {
+            return Err(SimError::invalid(
+                "sensor.jpeg_quality",
+                format!(
+                    "{} must be between 1 and 100, or 0 for no compression",
+                    self.jpeg_quality
+                ),
             ));
         }
         Ok(())
@@ -146,6 +198,17 @@ pub struct Renderer {
     /// The floor under the walker, saved while the walker is drawn over it.
     under_walker: Vec<u16>,
     noise_key: u64,
+    /// Mid-exposure time of frame `k`: `k * frame_interval_s + exposure_s / 2`.
+    frame_interval_s: f64,
+    exposure_s: f64,
+    defocus: Option<GaussianKernel>,
+    /// The defocused radiance and the blur's intermediate pass.
+    defocused: Vec<u16>,
+    defocus_tmp: Vec<u16>,
+    lighting: Lighting,
+    /// This frame's gain where the light is uneven.
+    frame_gain: Vec<f32>,
+    jpeg: Option<JpegRoundTrip>,
 }
 
 /// The normal distribution's quantile function, Φ⁻¹(p) for 0 < p < 1
@@ -197,6 +260,8 @@ fn normal_quantile(p: f64) -> f64 {
 }
 
 impl Renderer {
+    /// A renderer for frames at 30 per second (the gain's drift needs the
+    /// frames' times; [`Renderer::with_frame_interval`] sets another rate).
     pub fn new(camera: CameraModel, params: &SensorParams, seed: u64) -> Self {
         let (contrast, noise, vignetting) = if params.infrared {
             (
@@ -232,7 +297,35 @@ impl Renderer {
             scratch: vec![0; w * h],
             under_walker: Vec::new(),
             noise_key: crate::rng::stream_key(seed, crate::rng::Stream::SensorNoise),
+            frame_interval_s: 1.0 / 30.0,
+            exposure_s: params.exposure_s,
+            defocus: (params.defocus_sigma_px > 0.0).then(|| GaussianKernel::new(params.defocus_sigma_px)),
+            defocused: if params.defocus_sigma_px > 0.0 {
+                vec![0; w * h]
+            } else {
+                Vec::new()
+            },
+            defocus_tmp: if params.defocus_sigma_px > 0.0 {
+                vec![0; w * h]
+            } else {
+                Vec::new()
+            },
+            lighting: Lighting::new(
+                params.shadow_strength,
+                params.shadow_scale_m,
+                params.gain_drift_amplitude,
+                params.gain_drift_period_s,
+                seed,
+            ),
+            frame_gain: Vec::new(),
+            jpeg: (params.jpeg_quality > 0).then(|| JpegRoundTrip::new(params.jpeg_quality as u8)),
         }
+    }
+
+    /// Frames `interval_s` apart (frame `k` exposed from `k * interval_s`).
+    pub fn with_frame_interval(mut self, interval_s: f64) -> Self {
+        self.frame_interval_s = interval_s;
+        self
     }
 
     pub fn camera(&self) -> &CameraModel {
@@ -273,10 +366,11 @@ impl Renderer {
                 self.save_box(b);
             }
             body.draw(&self.camera, &mid, walker, &mut self.radiance);
-            self.expose(exposure.frame_index, out);
+            let finished = self.finish(exposure, out);
             if let Some(b) = walker_box {
                 self.restore_box(b);
             }
+            finished?;
         } else {
             // Average n sharp renderings at poses spread over the exposure
             // (n <= 16, so the sum of samples <= 4080 fits 16 bits).
@@ -294,7 +388,39 @@ impl Renderer {
             for (r, sum) in self.radiance.iter_mut().zip(&self.scratch) {
                 *r = ((u32::from(*sum) * reciprocal + 32_768) >> 16) as u16;
             }
-            self.expose(exposure.frame_index, out);
+            self.finish(exposure, out)?;
+        }
+        Ok(())
+    }
+
+    /// The radiance of `self.radiance` to the finished frame: defocus, the
+    /// light and gain of this frame, the sensor, then JPEG.
+    fn finish(&mut self, exposure: &Exposure, out: &mut [u8]) -> Result<(), SimError> {
+        let (w, h) = (self.camera.width_px as usize, self.camera.height_px as usize);
+        if let Some(kernel) = &self.defocus {
+            kernel.blur(&self.radiance, &mut self.defocus_tmp, &mut self.defocused, w, h);
+        }
+        if self.lighting.is_uneven() {
+            let t = exposure.frame_index as f64 * self.frame_interval_s + 0.5 * self.exposure_s;
+            let mid = exposure.start.interpolate(&exposure.end, 0.5);
+            self.frame_gain.resize(w * h, 0.0);
+            let factor = self.lighting.gain_factor(t);
+            self.lighting
+                .apply(&self.camera, &mid, factor, &self.pixel_gain, &mut self.frame_gain);
+        }
+        let radiance = if self.defocus.is_some() {
+            &self.defocused
+        } else {
+            &self.radiance
+        };
+        let gain = if self.lighting.is_uneven() {
+            &self.frame_gain
+        } else {
+            &self.pixel_gain
+        };
+        self.expose(exposure.frame_index, radiance, gain, out);
+        if let Some(jpeg) = &mut self.jpeg {
+            jpeg.apply(out, self.camera.width_px, self.camera.height_px)?;
         }
         Ok(())
     }
@@ -350,15 +476,15 @@ impl Renderer {
     /// float-to-byte rounding adds 1.5 x 2^23 and keeps the low mantissa
     /// bits (exact for values clamped to [0, 255]), which vectorises where a
     /// saturating cast does not.
-    fn expose(&self, frame_index: u64, out: &mut [u8]) {
+    fn expose(&self, frame_index: u64, radiance: &[u16], gain: &[f32], out: &mut [u8]) {
         const ROUND: f32 = 12_582_912.0;
         let frame_key = splitmix64(self.noise_key ^ frame_index) as u32;
         let offset = self.offset;
         let table = &self.noise_table[..65_536];
         let pixels = out
             .chunks_exact_mut(2)
-            .zip(self.radiance.chunks_exact(2))
-            .zip(self.pixel_gain.chunks_exact(2));
+            .zip(radiance.chunks_exact(2))
+            .zip(gain.chunks_exact(2));
         for (pair, ((o, r), g)) in pixels.enumerate() {
             // One hash, two 16-bit draws: one per pixel of the pair.
             let h = lowbias32(pair as u32 ^ frame_key);
@@ -521,6 +647,174 @@ mod tests {
         assert_eq!(renderer.blur_samples(&still, &moved), 4);
         let far = Pose2::new(2.0, 1.0, 0.0);
         assert_eq!(renderer.blur_samples(&still, &far), 8);
+    }
+
+    fn render_with(params: &SensorParams, pose: Pose2, walker: Pose2, frame: u64) -> Vec<u8> {
+        let (mut cache, mut renderer, body) = rig(params);
+        let mut out = vec![0u8; 512 * 512];
+        renderer
+            .render(
+                &mut cache,
+                &body,
+                &walker,
+                &Exposure::still(pose, frame),
+                &mut out,
+            )
+            .unwrap();
+        out
+    }
+
+    fn concrete_render(params: &SensorParams) -> Vec<u8> {
+        let cache_floor = Floor::new(&FloorParams::default(), 3).unwrap();
+        let mut cache = TextureCache::new(cache_floor, 1100.0).unwrap();
+        let mut renderer = Renderer::new(CameraModel::default(), params, 3);
+        let body = WalkerBody::new(&BodyParams::default()).unwrap();
+        let mut out = vec![0u8; 512 * 512];
+        let pose = Pose2::new(2.0, 1.0, 0.3);
+        renderer
+            .render(&mut cache, &body, &pose, &Exposure::still(pose, 4), &mut out)
+            .unwrap();
+        out
+    }
+
+    #[test]
+    fn effects_set_to_zero_are_bit_identical_to_off() {
+        let zero = SensorParams {
+            gain_drift_amplitude: 0.0,
+            gain_drift_period_s: 7.0,
+            shadow_strength: 0.0,
+            shadow_scale_m: 0.05,
+            defocus_sigma_px: 0.0,
+            jpeg_quality: 0,
+            ..SensorParams::default()
+        };
+        let (pose, walker) = (Pose2::new(0.3, 0.1, 0.2), Pose2::new(0.3, 0.1, 1.0));
+        for frame in [0, 1, 450] {
+            assert_eq!(
+                render_with(&zero, pose, walker, frame),
+                render_with(&SensorParams::default(), pose, walker, frame)
+            );
+        }
+        assert_eq!(concrete_render(&zero), concrete_render(&SensorParams::default()));
+    }
+
+    #[test]
+    fn gain_drift_scales_the_frame_by_its_sine() {
+        let quiet = SensorParams {
+            noise_sigma_level: 0.0,
+            vignetting: 0.0,
+            ..SensorParams::default()
+        };
+        let drifting = SensorParams {
+            gain_drift_amplitude: 0.2,
+            gain_drift_period_s: 4.0,
+            ..quiet.clone()
+        };
+        let far = Pose2::new(10.0, 10.0, 0.0);
+        let lighting = Lighting::new(0.0, 0.3, 0.2, 4.0, 3);
+        for frame in [0u64, 13, 31, 77] {
+            let out = render_with(&drifting, Pose2::IDENTITY, far, frame);
+            let t = frame as f64 / 30.0 + 0.5 * drifting.exposure_s;
+            let want = (128.0 * lighting.gain_factor(t)).round();
+            assert!(
+                out.iter().all(|&p| f64::from(p) == want),
+                "frame {frame}: want {want}, got {}",
+                out[0]
+            );
+        }
+    }
+
+    #[test]
+    fn shadows_stay_on_the_ground_as_the_camera_moves() {
+        let far = Pose2::new(10.0, 10.0, 0.0);
+        let m = CameraModel::default().m_per_px;
+        // Small shadows (4 cm) and a shift of 96 px (six grid cells: the
+        // nodes fall on the same ground points), then the default 0.3 m
+        // shadows and a shift of 100 px (interpolated differently).
+        for (scale_m, shift_px, spread) in [(0.04, 96usize, 20), (0.3, 100, 3)] {
+            let params = SensorParams {
+                noise_sigma_level: 0.0,
+                vignetting: 0.0,
+                shadow_strength: 0.5,
+                shadow_scale_m: scale_m,
+                ..SensorParams::default()
+            };
+            let a = render_with(&params, Pose2::new(0.5, 0.2, 0.0), far, 1);
+            let b = render_with(&params, Pose2::new(0.5 + shift_px as f64 * m, 0.2, 0.0), far, 2);
+            let (lo, hi) = (a.iter().min().unwrap(), a.iter().max().unwrap());
+            assert!(hi - lo >= spread, "the view shows light and shade: {lo}..{hi}");
+            // The ground point seen at column u in `a` is at column u - shift in `b`.
+            let mut worst = 0i32;
+            for v in (0..512).step_by(7) {
+                for u in (shift_px..512).step_by(5) {
+                    worst =
+                        worst.max((i32::from(a[v * 512 + u]) - i32::from(b[v * 512 + u - shift_px])).abs());
+                }
+            }
+            assert!(
+                worst <= 1,
+                "scale {scale_m}: the shadow moved with the camera: {worst} levels"
+            );
+        }
+    }
+
+    #[test]
+    fn defocus_softens_the_walker_and_keeps_flat_floor() {
+        let quiet = SensorParams {
+            noise_sigma_level: 0.0,
+            vignetting: 0.0,
+            ..SensorParams::default()
+        };
+        let blurred = SensorParams {
+            defocus_sigma_px: 1.5,
+            ..quiet.clone()
+        };
+        let walker = Pose2::new(0.0, 0.0, 0.4);
+        let sharp = render_with(&quiet, Pose2::IDENTITY, walker, 1);
+        let soft = render_with(&blurred, Pose2::IDENTITY, walker, 1);
+        let darkest = |f: &[u8]| *f.iter().min().unwrap();
+        assert!(
+            darkest(&soft) > darkest(&sharp) + 10,
+            "{} vs {}",
+            darkest(&soft),
+            darkest(&sharp)
+        );
+        assert_eq!(soft[10 * 512 + 10], 128);
+        let darkening = |f: &[u8]| f.iter().map(|&p| 128.0 - f64::from(p)).sum::<f64>();
+        assert!(
+            (darkening(&soft) / darkening(&sharp) - 1.0).abs() < 0.01,
+            "blur keeps the walker's mass"
+        );
+    }
+
+    #[test]
+    fn jpeg_changes_pixels_by_bounded_amounts() {
+        let plain = concrete_render(&SensorParams::default());
+        let at = |q: u32| {
+            let frame = concrete_render(&SensorParams {
+                jpeg_quality: q,
+                ..SensorParams::default()
+            });
+            let d: Vec<f64> = frame
+                .iter()
+                .zip(&plain)
+                .map(|(&a, &b)| (f64::from(a) - f64::from(b)).abs())
+                .collect();
+            let max = d.iter().cloned().fold(0.0, f64::max);
+            (frame, max, d.iter().sum::<f64>() / d.len() as f64)
+        };
+        let (q100, max100, mean100) = at(100);
+        let (q50, max50, mean50) = at(50);
+        assert_ne!(q100, plain);
+        assert_ne!(q50, q100);
+        assert!(
+            max100 <= 4.0 && mean100 < 1.0,
+            "q100: max {max100}, mean {mean100}"
+        );
+        assert!(mean50 > 2.0 * mean100, "q50 {mean50} vs q100 {mean100}");
+        assert!(max50 <= 64.0 && mean50 < 5.0, "q50: max {max50}, mean {mean50}");
+        // The same settings give the same bytes.
+        assert_eq!(at(50).0, q50);
     }
 
     #[test]

@@ -12,11 +12,19 @@
 //! (where visual odometry should struggle). An LCD screen ([`lcd`]) can lie on
 //! any of them, face up, showing a textured or plain background, as in the
 //! paper's validation.
+//!
+//! A photograph ([`photo`], `image = "floor.png"` with `image_m_per_px`)
+//! replaces the pattern when given: mirror-tiled over the whole arena, its
+//! mean moved to `mean_level` and its contrast scaled by `contrast`.
 
 pub mod lcd;
 pub mod noise;
 pub mod patterns;
+pub mod photo;
 pub mod texture;
+
+use std::path::PathBuf;
+use std::sync::Arc;
 
 use serde::{Deserialize, Serialize};
 
@@ -25,6 +33,7 @@ use crate::validate::{grey_level, non_negative, positive};
 use crate::SimError;
 pub use lcd::{LcdBackground, LcdParams, LcdScreen, ScreenRegion};
 pub use patterns::{Pattern, PatternKind};
+pub use photo::PhotoFloor;
 pub use texture::TextureCache;
 
 /// Which floor, and how it looks. Grey levels are 0-255 radiance.
@@ -44,6 +53,12 @@ pub struct FloorParams {
     /// Size of one texel of the generated floor texture, metres: finer than a
     /// camera pixel so that bilinear sampling stays faithful.
     pub texel_m: f64,
+    /// A photograph of a floor (PNG or JPEG; a path relative to the
+    /// scenario file, or `builtin:NAME`) that replaces the pattern; empty
+    /// for none.
+    pub image: PathBuf,
+    /// The photograph's scale, metres per pixel.
+    pub image_m_per_px: f64,
     pub lcd: LcdParams,
 }
 
@@ -56,13 +71,31 @@ impl Default for FloorParams {
             feature_size_m: 0.004,
             plank_width_m: 0.12,
             texel_m: 0.0005,
+            image: PathBuf::new(),
+            image_m_per_px: 0.0005,
             lcd: LcdParams::default(),
         }
     }
 }
 
 impl FloorParams {
+    /// Whether a photograph replaces the pattern.
+    pub fn has_image(&self) -> bool {
+        !self.image.as_os_str().is_empty()
+    }
+
+    /// Checks every value, and that the photograph, if any, can be read.
     pub fn validate(&self) -> Result<(), SimError> {
+        self.validate_values()?;
+        if self.has_image() {
+            PhotoFloor::load(self)?;
+        }
+        Ok(())
+    }
+
+    /// Checks every value but does not read the photograph.
+    fn validate_values(&self) -> Result<(), SimError> {
+        positive("floor.image_m_per_px", self.image_m_per_px)?;
         positive("floor.feature_size_m", self.feature_size_m)?;
         positive("floor.plank_width_m", self.plank_width_m)?;
         positive("floor.texel_m", self.texel_m)?;
@@ -85,16 +118,22 @@ impl FloorParams {
 #[derive(Debug, Clone)]
 pub struct Floor {
     pattern: Pattern,
+    photo: Option<Arc<PhotoFloor>>,
     screen: Option<LcdScreen>,
     texel_m: f64,
 }
 
 impl Floor {
     pub fn new(params: &FloorParams, seed: u64) -> Result<Self, SimError> {
-        params.validate()?;
+        params.validate_values()?;
         let key = stream_key(seed, Stream::Floor);
+        let photo = match params.has_image() {
+            true => Some(Arc::new(PhotoFloor::load(params)?)),
+            false => None,
+        };
         Ok(Self {
             pattern: Pattern::new(params, key),
+            photo,
             screen: params
                 .lcd
                 .enabled
@@ -105,6 +144,11 @@ impl Floor {
 
     pub fn texel_m(&self) -> f64 {
         self.texel_m
+    }
+
+    /// The photograph this floor is made of, if any.
+    pub fn photo(&self) -> Option<&PhotoFloor> {
+        self.photo.as_deref()
     }
 
     /// The LCD screen lying on this floor, if any.
@@ -121,6 +165,9 @@ impl Floor {
                 region => return screen.radiance(region, x_m, y_m),
             }
         }
-        self.pattern.large(x_m, y_m) + self.pattern.small(x_m, y_m)
+        match &self.photo {
+            Some(photo) => photo.radiance(x_m, y_m),
+            None => self.pattern.large(x_m, y_m) + self.pattern.small(x_m, y_m),
+        }
     }
 }

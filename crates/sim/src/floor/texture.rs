@@ -127,6 +127,10 @@ impl TextureCache {
         let t = self.floor.texel_m;
         let mask = RING_MASK as i64;
         let (i0, j0) = (bi * BLOCK, bj * BLOCK);
+        if self.floor.photo.is_some() {
+            self.generate_photo_block(i0, j0);
+            return;
+        }
         // Large-scale part on a coarse grid covering the block (inclusive ends).
         let n = (BLOCK / COARSE + 1) as usize;
         self.coarse.clear();
@@ -156,6 +160,23 @@ impl TextureCache {
                     }
                 };
                 let texel = value.round().clamp(0.0, 255.0) as u8;
+                Self::store(&mut self.texels, ((i0 + di) & mask) as usize, ring_j, texel);
+            }
+        }
+        self.blocks_generated += 1;
+    }
+
+    /// A block of a photograph floor: every texel evaluated in full (a
+    /// bilinear lookup, ~10 ns), the LCD screen on top where it lies.
+    fn generate_photo_block(&mut self, i0: i64, j0: i64) {
+        let t = self.floor.texel_m;
+        let mask = RING_MASK as i64;
+        for dj in 0..BLOCK {
+            let y = ((j0 + dj) as f64 + 0.5) * t;
+            let ring_j = ((j0 + dj) & mask) as usize;
+            for di in 0..BLOCK {
+                let x = ((i0 + di) as f64 + 0.5) * t;
+                let texel = self.floor.radiance(x, y).round().clamp(0.0, 255.0) as u8;
                 Self::store(&mut self.texels, ((i0 + di) & mask) as usize, ring_j, texel);
             }
         }
