@@ -24,9 +24,11 @@
 //!    looks at the pixels themselves near the prediction, with the learned
 //!    polarity and contrast (`Evidence::Appearance`); a detection further
 //!    than 0.35 body lengths from where the walker stood is doubtful and
-//!    does not move the track. When the gate outgrows a third of the frame
-//!    the walker is searched for in the whole aligned difference and
-//!    re-acquired, doubtful for that frame.
+//!    does not move the track; so is any such detection before the track
+//!    has been seen moving (a start pixel or correction on a spot of floor
+//!    that looks like a walker is not confirmed by its looks). When the
+//!    gate outgrows a third of the frame the walker is searched for in the
+//!    whole aligned difference and re-acquired, doubtful for that frame.
 //! 4. **The appearance model** learned from the run: the median area and
 //!    contrast of the motion detections; a detection whose area is off by
 //!    more than `max_area_ratio` is doubtful.
@@ -170,6 +172,10 @@ pub fn locate(input: &LocateInput<'_>, params: &DetectionParams) -> Result<Locat
 struct Track {
     ground_m: Vec2,
     time_s: f64,
+    /// The walker was seen moving from this track (not only placed by an
+    /// anchor or held by its looks): what the threshold detector then
+    /// finds where it stood is the walker, paused.
+    confirmed: bool,
 }
 
 impl Track {
@@ -180,6 +186,7 @@ impl Track {
                 .camera
                 .pixel_to_ground(&locator.input.poses[anchor.position], anchor.pixel),
             time_s: locator.input.times_s[anchor.position],
+            confirmed: false,
         }
     }
 }
@@ -523,6 +530,7 @@ impl<'a> Locator<'a> {
                 *track = Track {
                     ground_m: camera.pixel_to_ground(&self.input.poses[k], c.position_px),
                     time_s: self.input.times_s[k],
+                    confirmed: doubtful.is_none(),
                 };
             }
             return Ok(Some(Located {
@@ -542,10 +550,14 @@ impl<'a> Locator<'a> {
         if still {
             track.time_s = self.input.times_s[k];
         }
-        Ok(Some(Located {
-            doubtful: (!still).then_some("not moving and away from where the walker stood"),
-            ..found
-        }))
+        let doubtful = if !still {
+            Some("not moving and away from where the walker stood")
+        } else if !track.confirmed {
+            Some("not moving, and not yet seen moving from here")
+        } else {
+            None
+        };
+        Ok(Some(Located { doubtful, ..found }))
     }
 
     fn area_fits(&self, area_px: f64) -> bool {
