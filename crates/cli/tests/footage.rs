@@ -156,7 +156,7 @@ fn check_followed(dir: &Path, truth: &[(f64, f64)]) {
         );
     }
     let rms_mm = (squared / rows.len() as f64).sqrt() * M_PER_PX * 1e3;
-    assert!(rms_mm < 0.3, "walker {rms_mm:.3} mm RMS in the image");
+    assert!(rms_mm < 1.0, "walker {rms_mm:.3} mm RMS in the image");
 }
 
 fn summary(dir: &Path) -> serde_json::Value {

@@ -595,7 +595,7 @@ impl<'a> Locator<'a> {
             min_area_px: (0.2 * area).max(4.0) as u32,
             max_area_px: (5.0 * area).max(16.0) as u32,
             min_contrast_level: (0.5 * contrast).clamp(6.0, 60.0),
-            reach_px: ((0.5 * self.size.length_px).round() as u32).max(2),
+            reach_px: ((0.5 * self.size.length_px).round() as u32).clamp(2, 16),
             ring_px: ((0.2 * self.size.length_px).round() as u32).max(3),
             ..self.params.threshold
         };
