@@ -74,7 +74,9 @@ enum PolarityArg {
 fn parse_pixel(text: &str) -> Result<[f64; 2], String> {
     let parts: Vec<&str> = text.split(',').map(str::trim).collect();
     let [u, v] = parts[..] else {
-        return Err(format!("`{text}`: give the pixel as U,V (column,row), e.g. 256,240"));
+        return Err(format!(
+            "`{text}`: give the pixel as U,V (column,row), e.g. 256,240"
+        ));
     };
     let number = |s: &str| {
         s.parse::<f64>()

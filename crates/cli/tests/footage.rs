@@ -46,7 +46,10 @@ fn poses(k: usize) -> ((f64, f64, f64), (f64, f64)) {
         t - 0.6
     };
     let s = 0.02 * walked;
-    let walker = (s * (0.8f64).cos() + 0.002 * (walked * 1.3).sin(), s * (0.8f64).sin() - 0.003 * (walked * 0.9).sin());
+    let walker = (
+        s * (0.8f64).cos() + 0.002 * (walked * 1.3).sin(),
+        s * (0.8f64).sin() - 0.003 * (walked * 0.9).sin(),
+    );
     // The camera lags behind it and turns a little.
     let camera = (0.7 * walker.0, 0.7 * walker.1, 0.04 * (t * 0.8).sin());
     (camera, walker)
@@ -75,7 +78,10 @@ fn write_footage(dir: &Path, walker_level: Option<f64>) -> Vec<(f64, f64)> {
                 let mut sum = 0.0;
                 for sv in 0..3 {
                     for su in 0..3 {
-                        let (gx, gy) = ground(u as f64 - 1.0 / 3.0 + su as f64 / 3.0, v as f64 - 1.0 / 3.0 + sv as f64 / 3.0);
+                        let (gx, gy) = ground(
+                            u as f64 - 1.0 / 3.0 + su as f64 / 3.0,
+                            v as f64 - 1.0 / 3.0 + sv as f64 / 3.0,
+                        );
                         let mut value = floor(gx, gy);
                         if let Some(level) = walker_level {
                             let (dx, dy) = (gx - wx, gy - wy);
@@ -190,7 +196,10 @@ fn footage_where_nothing_moves_against_the_floor_is_an_error_not_a_trajectory() 
     let o = reconstruct(&dir, &[]);
     assert!(!o.status.success());
     let err = String::from_utf8_lossy(&o.stderr);
-    assert!(err.contains("nothing moved against the floor") && err.contains("--start-pixel"), "{err}");
+    assert!(
+        err.contains("nothing moved against the floor") && err.contains("--start-pixel"),
+        "{err}"
+    );
     assert!(!dir.join("out/trajectory.csv").exists());
 }
 
@@ -206,7 +215,11 @@ fn bad_start_pixels_and_detection_settings_are_refused_by_name() {
     let o = reconstruct(&dir, &["--start-pixel", "twenty"]);
     assert!(String::from_utf8_lossy(&o.stderr).contains("give the pixel as U,V"));
     let config = dir.join("bad.toml");
-    std::fs::write(&config, "[detection]\nwalker_length_mm = 12\npolarity = \"sideways\"\n").unwrap();
+    std::fs::write(
+        &config,
+        "[detection]\nwalker_length_mm = 12\npolarity = \"sideways\"\n",
+    )
+    .unwrap();
     let o = reconstruct(&dir, &["--config", config.to_str().unwrap()]);
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("bad.toml:3: detection.polarity"), "{err}");
@@ -218,7 +231,9 @@ fn bad_start_pixels_and_detection_settings_are_refused_by_name() {
 /// OpenCV from real photographs; `data/README.md`): the walker's pixel in
 /// every frame against the generator's truth.
 fn fixture(name: &str) -> (String, Vec<(f64, f64)>, Vec<(usize, String, f64, f64)>) {
-    let input = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../data/footage").join(name);
+    let input = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../data/footage")
+        .join(name);
     let truth_text = std::fs::read_to_string(input.join("truth.csv")).unwrap();
     let mut lines = truth_text.lines();
     let header: Vec<&str> = lines.next().unwrap().split(',').collect();
@@ -254,7 +269,10 @@ fn pixel_errors_mm(truth: &[(f64, f64)], rows: &[(usize, String, f64, f64)]) -> 
     rows.iter()
         .map(|(frame, flag, u, v)| {
             let (tu, tv) = truth[*frame];
-            (((u - tu).powi(2) + (v - tv).powi(2)).sqrt() * M_PER_PX * 1e3, flag.clone())
+            (
+                ((u - tu).powi(2) + (v - tv).powi(2)).sqrt() * M_PER_PX * 1e3,
+                flag.clone(),
+            )
         })
         .collect()
 }
@@ -266,12 +284,19 @@ fn a_real_insect_photograph_on_a_brick_photograph_in_jpeg_is_followed_without_a_
     assert_eq!(rows.len(), truth.len());
     let mut errors = pixel_errors_mm(&truth, &rows);
     for (e, flag) in &errors {
-        assert!(*e < 5.0 || flag != "detected", "a detection {e:.1} mm from the walker");
+        assert!(
+            *e < 5.0 || flag != "detected",
+            "a detection {e:.1} mm from the walker"
+        );
     }
     errors.sort_by(|a, b| a.0.total_cmp(&b.0));
     // The silhouette's centroid, not the generator's body centre: the
     // insect's wings and legs move it by about a millimetre.
-    assert!(errors[errors.len() / 2].0 < 1.0, "median {:.2} mm", errors[errors.len() / 2].0);
+    assert!(
+        errors[errors.len() / 2].0 < 1.0,
+        "median {:.2} mm",
+        errors[errors.len() / 2].0
+    );
 }
 
 #[test]
@@ -282,6 +307,9 @@ fn a_bright_insect_on_grass_under_infrared_is_found_bright_and_never_wrongly_loc
     for (e, flag) in pixel_errors_mm(&truth, &rows) {
         // Lit wings put the bright silhouette's centroid about 2 mm from
         // the body's centre (docs/footage.md).
-        assert!(e < 3.0 || flag != "detected", "a detection {e:.1} mm from the walker");
+        assert!(
+            e < 3.0 || flag != "detected",
+            "a detection {e:.1} mm from the walker"
+        );
     }
 }

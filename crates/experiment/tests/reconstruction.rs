@@ -133,10 +133,20 @@ fn corrections_apply_and_doubtful_frames_are_listed() {
     let dir = scratch("corrections");
     let file = dir.join("corrections.csv");
     // A person puts the walker where it is, to the nearest quarter pixel.
-    let plain = reconstruct_file(&path, &ReconstructParams::default(), &Corrections::default(), &no_progress).unwrap();
+    let plain = reconstruct_file(
+        &path,
+        &ReconstructParams::default(),
+        &Corrections::default(),
+        &no_progress,
+    )
+    .unwrap();
     let truth = plain.frames[10].truth_px.unwrap();
     let clicked = Vec2::new((truth.x * 4.0).round() / 4.0, (truth.y * 4.0).round() / 4.0);
-    std::fs::write(&file, format!("frame,u,v\n10,{},{}\n11,absent\n", clicked.x, clicked.y)).unwrap();
+    std::fs::write(
+        &file,
+        format!("frame,u,v\n10,{},{}\n11,absent\n", clicked.x, clicked.y),
+    )
+    .unwrap();
     let corrections = Corrections::load(&file).unwrap();
     let r = reconstruct_file(&path, &ReconstructParams::default(), &corrections, &no_progress).unwrap();
     assert_eq!(r.frames[10].flag, reconstruct::WalkerFlag::Corrected);
@@ -171,31 +181,55 @@ fn corrections_apply_and_doubtful_frames_are_listed() {
 #[test]
 fn a_correction_reseeds_the_frames_after_and_before_it() {
     let path = record("atta", 7, 8.0);
-    let plain = reconstruct_file(&path, &ReconstructParams::default(), &Corrections::default(), &no_progress).unwrap();
+    let plain = reconstruct_file(
+        &path,
+        &ReconstructParams::default(),
+        &Corrections::default(),
+        &no_progress,
+    )
+    .unwrap();
     let truth: Vec<Vec2> = plain.frames.iter().map(|f| f.truth_px.unwrap()).collect();
     let near = |r: &reconstruct::Reconstruction, k: usize| {
-        r.frames[k]
-            .walker_px
-            .is_some_and(|p| p.distance(truth[k]) < 1.5)
+        r.frames[k].walker_px.is_some_and(|p| p.distance(truth[k]) < 1.5)
     };
-    assert!((0..240).all(|k| near(&plain, k)), "acquired by its motion, followed back to frame 0");
+    assert!(
+        (0..240).all(|k| near(&plain, k)),
+        "acquired by its motion, followed back to frame 0"
+    );
     // Far from the walker (at the centre), where nothing moves.
     let mut params = ReconstructParams::default();
     params.detection.start_pixel = Some([truth[0].x + 120.0, truth[0].y - 110.0]);
     let wrong = reconstruct_file(&path, &params, &Corrections::default(), &no_progress).unwrap();
     let lost = (1..30).filter(|&k| !near(&wrong, k)).count();
-    assert!(lost >= 10, "the wrong start pixel should cost frames, cost {lost}");
+    assert!(
+        lost >= 10,
+        "the wrong start pixel should cost frames, cost {lost}"
+    );
     for k in 1..30 {
         if !near(&wrong, k) {
-            assert_ne!(wrong.frames[k].flag, reconstruct::WalkerFlag::Detected, "frame {k}: a wrong position reported detected");
+            assert_ne!(
+                wrong.frames[k].flag,
+                reconstruct::WalkerFlag::Detected,
+                "frame {k}: a wrong position reported detected"
+            );
         }
     }
     let dir = scratch("reseed");
     let file = dir.join("corrections.csv");
-    std::fs::write(&file, format!("frame,u,v\n30,{:.2},{:.2}\n", truth[30].x, truth[30].y)).unwrap();
-    let corrected = reconstruct_file(&path, &params, &Corrections::load(&file).unwrap(), &no_progress).unwrap();
+    std::fs::write(
+        &file,
+        format!("frame,u,v\n30,{:.2},{:.2}\n", truth[30].x, truth[30].y),
+    )
+    .unwrap();
+    let corrected =
+        reconstruct_file(&path, &params, &Corrections::load(&file).unwrap(), &no_progress).unwrap();
     for k in 1..240 {
-        assert!(near(&corrected, k), "frame {k}: {:?} vs {:?}", corrected.frames[k].walker_px, truth[k]);
+        assert!(
+            near(&corrected, k),
+            "frame {k}: {:?} vs {:?}",
+            corrected.frames[k].walker_px,
+            truth[k]
+        );
     }
 }
 

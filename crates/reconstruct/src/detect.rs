@@ -85,7 +85,10 @@ impl DetectionParams {
         if self.walker_length_mm > 500.0 {
             return Err(ReconstructError::InvalidParameter {
                 name: "detection.walker_length_mm",
-                message: format!("{} mm is no millimetric walker (at most 500)", self.walker_length_mm),
+                message: format!(
+                    "{} mm is no millimetric walker (at most 500)",
+                    self.walker_length_mm
+                ),
             });
         }
         positive("detection.acquire_window_s", self.acquire_window_s)?;

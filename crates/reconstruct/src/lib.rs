@@ -28,10 +28,10 @@ pub mod wheel_odometry;
 
 pub use corrections::{Correction, Corrections};
 pub use detect::{DetectionParams, PolarityChoice};
-pub use motion::Polarity;
 pub use error::ReconstructError;
 pub use fusion::{FusedPose, FusionParams, StepSource};
 pub use metrics::{CameraErrors, WalkerErrors};
+pub use motion::Polarity;
 pub use pipeline::{
     reconstruct, reconstruct_file, walker_on_ground, CameraSource, FrameResult, ReconstructParams,
     Reconstruction, Summary, WalkerFlag,

@@ -50,7 +50,9 @@ use recording::{FrameReader, Recording};
 use vision::{GrayView, Roi, ThresholdDetector, ThresholdMode, ThresholdParams};
 
 use crate::detect::{DetectionParams, PolarityChoice};
-use crate::motion::{working_level, Candidate, LevelImage, LevelRect, MotionMapper, Polarity, SizeModel, View};
+use crate::motion::{
+    working_level, Candidate, LevelImage, LevelRect, MotionMapper, Polarity, SizeModel, View,
+};
 use crate::ReconstructError;
 
 /// A pixel the walker is known to be at: a start pixel or a correction.
@@ -147,7 +149,9 @@ pub fn locate(input: &LocateInput<'_>, params: &DetectionParams) -> Result<Locat
             let found = locator.step(k, &mut track)?;
             if i > 0 {
                 let agree = match (found, frames[k]) {
-                    (Some(a), Some(b)) => a.position_px.distance(b.position_px) <= 0.3 * locator.size.length_px,
+                    (Some(a), Some(b)) => {
+                        a.position_px.distance(b.position_px) <= 0.3 * locator.size.length_px
+                    }
                     (None, None) => true,
                     _ => false,
                 };
@@ -312,7 +316,12 @@ impl<'a> Locator<'a> {
 
     /// Motion candidates of frame `k` within `rect` (the whole frame if
     /// `None`), strongest first, in `self.candidates`.
-    fn motion(&mut self, k: usize, centre: Option<(Vec2, f64)>, polarities: &[Polarity]) -> Result<Option<f64>, ReconstructError> {
+    fn motion(
+        &mut self,
+        k: usize,
+        centre: Option<(Vec2, f64)>,
+        polarities: &[Polarity],
+    ) -> Result<Option<f64>, ReconstructError> {
         self.candidates.clear();
         let current = self.store.level(k)?;
         let positions = self.view_positions(k);
@@ -350,7 +359,10 @@ impl<'a> Locator<'a> {
     /// lengths out.
     fn polarity_at(&mut self, k: usize, pixel: Vec2) -> Result<Polarity, ReconstructError> {
         let frame = self.store.full(k)?;
-        let (w, h) = (self.input.camera.width_px as i64, self.input.camera.height_px as i64);
+        let (w, h) = (
+            self.input.camera.width_px as i64,
+            self.input.camera.height_px as i64,
+        );
         let l = self.size.length_px;
         let (mut inner, mut count) = (0.0, 0.0);
         let mut ring = Vec::new();
@@ -490,7 +502,8 @@ impl<'a> Locator<'a> {
         let camera = self.input.camera;
         let length_px = self.size.length_px;
         let dt = (self.input.times_s[k] - track.time_s).abs();
-        let gate_px = (0.5 * self.params.walker_length_mm * 1e-3 + self.params.gate_speed_m_s * dt) / camera.m_per_px;
+        let gate_px =
+            (0.5 * self.params.walker_length_mm * 1e-3 + self.params.gate_speed_m_s * dt) / camera.m_per_px;
         let predicted = camera.ground_to_pixel(&self.input.poses[k], track.ground_m);
         let max_gate_px = f64::from(camera.width_px.min(camera.height_px)) / 3.0;
         let polarity = [self.polarity];
@@ -510,7 +523,12 @@ impl<'a> Locator<'a> {
             self.candidates
                 .iter()
                 .filter(|c| c.position_px.distance(predicted) <= gate_px)
-                .map(|c| (c, c.strength * (1.0 - 0.5 * c.position_px.distance(predicted) / gate_px)))
+                .map(|c| {
+                    (
+                        c,
+                        c.strength * (1.0 - 0.5 * c.position_px.distance(predicted) / gate_px),
+                    )
+                })
                 .max_by(|a, b| a.1.total_cmp(&b.1))
                 .map(|(c, _)| *c)
         };
@@ -570,7 +588,12 @@ impl<'a> Locator<'a> {
 
     /// The threshold detector on the pixels near `predicted`, with the
     /// walker's polarity and learned contrast.
-    fn appearance_at(&mut self, k: usize, predicted: Vec2, radius_px: f64) -> Result<Option<Located>, ReconstructError> {
+    fn appearance_at(
+        &mut self,
+        k: usize,
+        predicted: Vec2,
+        radius_px: f64,
+    ) -> Result<Option<Located>, ReconstructError> {
         let frame = self.store.full(k)?;
         let camera = self.input.camera;
         let pixels: &[u8] = match self.polarity {
@@ -584,8 +607,12 @@ impl<'a> Locator<'a> {
         let Some(view) = GrayView::new(camera.width_px, camera.height_px, pixels) else {
             return Ok(None);
         };
-        let Some(roi) = Roi::around(predicted, radius_px + 0.5 * self.size.length_px, camera.width_px, camera.height_px)
-        else {
+        let Some(roi) = Roi::around(
+            predicted,
+            radius_px + 0.5 * self.size.length_px,
+            camera.width_px,
+            camera.height_px,
+        ) else {
             return Ok(None);
         };
         let contrast = Appearance::median(&self.appearance.contrasts).unwrap_or(20.0);
@@ -616,7 +643,11 @@ impl<'a> Locator<'a> {
 
 /// Frames per second from the frame times (the median interval).
 fn frame_rate(times_s: &[f64]) -> f64 {
-    let mut steps: Vec<f64> = times_s.windows(2).map(|w| w[1] - w[0]).filter(|d| *d > 0.0).collect();
+    let mut steps: Vec<f64> = times_s
+        .windows(2)
+        .map(|w| w[1] - w[0])
+        .filter(|d| *d > 0.0)
+        .collect();
     if steps.is_empty() {
         return 30.0;
     }
@@ -642,7 +673,12 @@ struct FrameStore<'r> {
 }
 
 impl<'r> FrameStore<'r> {
-    fn new(recording: &'r Recording, level: u32, grid: usize, capacity: usize) -> Result<Self, ReconstructError> {
+    fn new(
+        recording: &'r Recording,
+        level: u32,
+        grid: usize,
+        capacity: usize,
+    ) -> Result<Self, ReconstructError> {
         let calibration = recording.calibration();
         Ok(Self {
             path: recording.path().to_path_buf(),
@@ -688,7 +724,13 @@ impl<'r> FrameStore<'r> {
                 return Ok(pixels.clone());
             }
         }
-        let pixels = Rc::new(Self::read(&mut self.current, &self.path, k, self.width, self.height)?);
+        let pixels = Rc::new(Self::read(
+            &mut self.current,
+            &self.path,
+            k,
+            self.width,
+            self.height,
+        )?);
         self.full = Some((k, pixels.clone()));
         Ok(pixels)
     }
@@ -700,9 +742,20 @@ impl<'r> FrameStore<'r> {
         }
         let pixels = match &self.full {
             Some((position, pixels)) if *position == k => pixels.clone(),
-            _ => Rc::new(Self::read(&mut self.views, &self.path, k, self.width, self.height)?),
+            _ => Rc::new(Self::read(
+                &mut self.views,
+                &self.path,
+                k,
+                self.width,
+                self.height,
+            )?),
         };
-        let image = Rc::new(LevelImage::from_frame(&pixels, self.width, self.height, self.level));
+        let image = Rc::new(LevelImage::from_frame(
+            &pixels,
+            self.width,
+            self.height,
+            self.level,
+        ));
         if k % self.grid != 0 && k != self.last {
             return Ok(image);
         }
@@ -716,4 +769,3 @@ impl<'r> FrameStore<'r> {
         Ok(image)
     }
 }
-

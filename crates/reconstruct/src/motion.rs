@@ -119,7 +119,10 @@ impl LevelImage {
             for dv in 0..block {
                 let row = &pixels[(j * block + dv) * width..][..w * block];
                 for (i, value) in out[j * w..(j + 1) * w].iter_mut().enumerate() {
-                    let s: u32 = row[i * block..(i + 1) * block].iter().map(|&p| u32::from(p)).sum();
+                    let s: u32 = row[i * block..(i + 1) * block]
+                        .iter()
+                        .map(|&p| u32::from(p))
+                        .sum();
                     *value += s as f32;
                 }
             }
@@ -405,7 +408,8 @@ impl MotionMapper {
                     continue;
                 }
                 let (l, r) = (i.saturating_sub(half), (i + half + 1).min(w));
-                let s = self.sum[b * sw + r] - self.sum[a * sw + r] - self.sum[b * sw + l] + self.sum[a * sw + l];
+                let s =
+                    self.sum[b * sw + r] - self.sum[a * sw + r] - self.sum[b * sw + l] + self.sum[a * sw + l];
                 let c = self.count[b * sw + r] + self.count[a * sw + l]
                     - self.count[a * sw + r]
                     - self.count[b * sw + l];
@@ -445,7 +449,16 @@ impl MotionMapper {
             while let Some(k) = self.stack.pop() {
                 self.members.push(k);
                 let (i, j) = ((k % w) as i64, (k / w) as i64);
-                for (di, dj) in [(-1i64, 0i64), (1, 0), (0, -1), (0, 1), (-1, -1), (1, 1), (-1, 1), (1, -1)] {
+                for (di, dj) in [
+                    (-1i64, 0i64),
+                    (1, 0),
+                    (0, -1),
+                    (0, 1),
+                    (-1, -1),
+                    (1, 1),
+                    (-1, 1),
+                    (1, -1),
+                ] {
                     let (ni, nj) = (i + di, j + dj);
                     if ni < 0 || nj < 0 || ni >= w as i64 || nj >= h as i64 {
                         continue;
@@ -553,7 +566,9 @@ mod tests {
                 let g = camera.pixel_to_ground(pose, Vec2::new(u as f64, v as f64));
                 // Dark patches larger than the walker, as in the noise floors
                 // that fooled the threshold detector.
-                let mut value = 140.0 + 50.0 * (g.x * 150.0).sin() * (g.y * 130.0).cos() + 15.0 * (g.x * 2100.0 + g.y * 1300.0).sin();
+                let mut value = 140.0
+                    + 50.0 * (g.x * 150.0).sin() * (g.y * 130.0).cos()
+                    + 15.0 * (g.x * 2100.0 + g.y * 1300.0).sin();
                 if let Some((c, level)) = walker {
                     let p = camera.ground_to_pixel(pose, c);
                     let d = Vec2::new(u as f64, v as f64).distance(p);
@@ -602,7 +617,12 @@ mod tests {
             .iter()
             .enumerate()
             .map(|(k, pose)| {
-                LevelImage::from_frame(&frame(&camera, pose, Some((walker(k), walker_level)), 4.0), 160, 160, 1)
+                LevelImage::from_frame(
+                    &frame(&camera, pose, Some((walker(k), walker_level)), 4.0),
+                    160,
+                    160,
+                    1,
+                )
             })
             .collect();
         let current = 2;
@@ -625,7 +645,11 @@ mod tests {
             )
             .expect("background");
         let truth = camera.ground_to_pixel(&poses[current], walker(current));
-        out.sort_by(|a, b| a.position_px.distance(truth).total_cmp(&b.position_px.distance(truth)));
+        out.sort_by(|a, b| {
+            a.position_px
+                .distance(truth)
+                .total_cmp(&b.position_px.distance(truth))
+        });
         out.retain(|c| c.position_px.distance(truth) < 2.0);
         out
     }

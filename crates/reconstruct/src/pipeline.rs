@@ -19,16 +19,15 @@ use recording::{Recording, TruthRecord};
 use robot::EncoderReading;
 use serde::{Deserialize, Serialize};
 use vision::{
-    pixel_motion_to_pose, ExclusionRegion, GrayView, MotionQuality, VisualOdometry,
-    VisualOdometryParams,
+    pixel_motion_to_pose, ExclusionRegion, GrayView, MotionQuality, VisualOdometry, VisualOdometryParams,
 };
 
 use crate::corrections::{Correction, Corrections};
 use crate::detect::DetectionParams;
-use crate::locate::{locate, Anchor, LocateInput, Located};
-use crate::motion::Polarity;
 use crate::fusion::{fuse, FusedPose, FusionParams, VisualStep};
+use crate::locate::{locate, Anchor, LocateInput, Located};
 use crate::metrics::{camera_errors, path_length, walker_errors, CameraErrors, WalkerErrors};
+use crate::motion::Polarity;
 use crate::refine::{RefineParams, Refiner, View};
 use crate::wheel_odometry::{camera_poses, RobotTrack};
 use crate::ReconstructError;
@@ -99,7 +98,11 @@ impl ReconstructParams {
             error(config::line_of(text, offset), key, e.message().trim().to_string())
         })?;
         let key_error = |key: &str, e: ReconstructError| {
-            error(config::key_line(spans.get_ref(), text, key), key.to_string(), e.to_string())
+            error(
+                config::key_line(spans.get_ref(), text, key),
+                key.to_string(),
+                e.to_string(),
+            )
         };
         if let Err(e) = params.detection.validate() {
             let key = match &e {
@@ -327,7 +330,13 @@ pub fn reconstruct(
             CameraSource::Fused => fused[k].pose,
         })
         .collect();
-    let anchors = anchors(path, &camera_model, &params.detection, corrections, &frame_indices)?;
+    let anchors = anchors(
+        path,
+        &camera_model,
+        &params.detection,
+        corrections,
+        &frame_indices,
+    )?;
     let absent: Vec<bool> = frame_indices
         .iter()
         .map(|f| matches!(corrections.by_frame.get(f), Some(Correction::Absent)))
@@ -450,7 +459,11 @@ fn anchors(
         .collect();
     if let Some([u, v]) = detection.start_pixel {
         let calibration = camera;
-        if !(u >= 0.0 && v >= 0.0 && u <= f64::from(calibration.width_px) - 1.0 && v <= f64::from(calibration.height_px) - 1.0) {
+        if !(u >= 0.0
+            && v >= 0.0
+            && u <= f64::from(calibration.width_px) - 1.0
+            && v <= f64::from(calibration.height_px) - 1.0)
+        {
             return Err(ReconstructError::StartPixelOutside {
                 path: path.to_path_buf(),
                 u_px: u,
