@@ -127,8 +127,10 @@ fn reconstruct(dir: &Path, extra: &[&str]) -> Output {
     walkertrack(&args)
 }
 
-/// (frame, flag, u, v) of each row of trajectory.csv.
-fn rows(dir: &Path) -> Vec<(usize, String, f64, f64)> {
+/// (frame, flag, u, v) of a row of trajectory.csv.
+type Row = (usize, String, f64, f64);
+
+fn rows(dir: &Path) -> Vec<Row> {
     let text = std::fs::read_to_string(dir.join("out/trajectory.csv")).unwrap();
     let mut lines = text.lines();
     let header: Vec<&str> = lines.next().unwrap().split(',').collect();
@@ -230,7 +232,7 @@ fn bad_start_pixels_and_detection_settings_are_refused_by_name() {
 /// The CI fixtures of `data/footage` (made by `tools/footage_gen.py` with
 /// OpenCV from real photographs; `data/README.md`): the walker's pixel in
 /// every frame against the generator's truth.
-fn fixture(name: &str) -> (String, Vec<(f64, f64)>, Vec<(usize, String, f64, f64)>) {
+fn fixture(name: &str) -> (String, Vec<(f64, f64)>, Vec<Row>) {
     let input = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("../../data/footage")
         .join(name);
@@ -265,7 +267,7 @@ fn fixture(name: &str) -> (String, Vec<(f64, f64)>, Vec<(usize, String, f64, f64
     (polarity, truth, rows(&dir))
 }
 
-fn pixel_errors_mm(truth: &[(f64, f64)], rows: &[(usize, String, f64, f64)]) -> Vec<(f64, String)> {
+fn pixel_errors_mm(truth: &[(f64, f64)], rows: &[Row]) -> Vec<(f64, String)> {
     rows.iter()
         .map(|(frame, flag, u, v)| {
             let (tu, tv) = truth[*frame];

@@ -223,12 +223,11 @@ fn a_correction_reseeds_the_frames_after_and_before_it() {
     .unwrap();
     let corrected =
         reconstruct_file(&path, &params, &Corrections::load(&file).unwrap(), &no_progress).unwrap();
-    for k in 1..240 {
+    for (k, want) in truth.iter().enumerate().take(240).skip(1) {
         assert!(
             near(&corrected, k),
-            "frame {k}: {:?} vs {:?}",
-            corrected.frames[k].walker_px,
-            truth[k]
+            "frame {k}: {:?} vs {want:?}",
+            corrected.frames[k].walker_px
         );
     }
 }

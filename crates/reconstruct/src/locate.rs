@@ -133,12 +133,12 @@ pub fn locate(input: &LocateInput<'_>, params: &DetectionParams) -> Result<Locat
     let first = seeds[0].position;
     let mut next_seed = 0;
     let mut track = Track::at(&locator, seeds[0]);
-    for k in first..n {
+    for (k, frame) in frames.iter_mut().enumerate().skip(first) {
         if next_seed < seeds.len() && seeds[next_seed].position == k {
             track = Track::at(&locator, seeds[next_seed]);
             next_seed += 1;
         }
-        frames[k] = locator.step(k, &mut track)?;
+        *frame = locator.step(k, &mut track)?;
     }
     // Backwards from each seed to the one before it (or to frame 0).
     for (i, seed) in seeds.iter().enumerate() {
@@ -434,7 +434,7 @@ impl<'a> Locator<'a> {
         let camera = self.input.camera;
         let ground = |k: usize, c: &Candidate| camera.pixel_to_ground(&self.input.poses[k], c.position_px);
         // (score, links, previous (layer, index)) per candidate.
-        let mut best: Vec<Vec<(f64, usize, Option<(usize, usize)>)>> = Vec::with_capacity(layers.len());
+        let mut best: Vec<Vec<Link>> = Vec::with_capacity(layers.len());
         for (s, (k, candidates)) in layers.iter().enumerate() {
             let mut row = Vec::with_capacity(candidates.len());
             for c in candidates {
@@ -640,6 +640,10 @@ impl<'a> Locator<'a> {
         }))
     }
 }
+
+/// A chain's end in the dynamic programme: its total score, its number of
+/// links, and the (layer, candidate) before it.
+type Link = (f64, usize, Option<(usize, usize)>);
 
 /// Frames per second from the frame times (the median interval).
 fn frame_rate(times_s: &[f64]) -> f64 {

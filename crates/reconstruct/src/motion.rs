@@ -284,6 +284,7 @@ impl MotionMapper {
     /// The candidates in `rect` of `current`, of the given polarities,
     /// strongest first, appended to `out`; returns the noise σ, or `None`
     /// when too little of the region has a background.
+    #[allow(clippy::too_many_arguments)]
     pub fn candidates(
         &mut self,
         current: &LevelImage,
