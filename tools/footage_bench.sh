@@ -47,11 +47,12 @@ rows = [json.load(open(p)) for p in sorted(glob.glob(os.path.join(bench, "yupi",
 with open(os.path.join(bench, "yupi-results.json"), "w") as f:
     json.dump(rows, f, indent=1)
     f.write("\n")
+def f(v, d=1):
+    return "-" if v is None else f"{v:.{d}f}"
 for r in rows:
-    fin = "-" if r["final_mm"] is None else f"{r['final_mm']:.1f}"
-    print(f"{r['footage']:18s} {r['algorithm']:34s} rms {r['rms_mm']:8.2f} final {fin:>8s} "
-          f"max {r['max_mm']:8.1f} px {r.get('pixel_rms_px', float('nan')):7.2f} "
-          f"done {r['completed']!s:5s} fps {r['fps']:6.1f}")
+    print(f"{r['footage']:18s} {r['algorithm']:34s} rms {f(r['rms_mm'], 2):>8s} final {f(r['final_mm']):>8s} "
+          f"max {f(r['max_mm']):>8s} px {f(r.get('pixel_rms_px'), 2):>7s} "
+          f"done {r['completed']!s:5s} stopped {r.get('stopped_at_frame', '-')!s:>5s} fps {r['fps']:6.1f}")
 EOF
     ;;
 fixture)

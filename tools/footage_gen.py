@@ -66,6 +66,7 @@ DEFAULTS = dict(
     walker_mean=55.0,  # mean grey of the walker's body before light and gain
     walker_contrast=None,  # if set: walker_mean = the floor's median grey + this (e.g. -15)
     walker_texture=1.0,  # sprite texture gain around that mean (0: flat silhouette)
+    wing_alpha=1.0,  # sprite: factor on the opacity of its translucent parts (the fly's wings)
     speed_mm_s=20.0,
     speed_spread=0.25,  # log-normal spread of each bout's speed
     turn_diffusion=0.8,  # rad^2/s of the heading's random walk
@@ -114,6 +115,7 @@ PRESETS = {
         walker_length_mm=12.0,
         walker_mean=215.0,
         walker_texture=0.35,
+        wing_alpha=0.3,  # the wings' membranes let the dark floor through
         jpeg=85,
         camera="stopgo",
         noise=2.0,
@@ -347,6 +349,9 @@ def load_walker(p, rng):
         alpha = rgba[:, :, 3].astype(np.float32) / 255
         grey = cv2.cvtColor(rgba[:, :, :3], cv2.COLOR_BGR2GRAY).astype(np.float32)
         body = alpha > 0.98
+        if p["wing_alpha"] != 1.0:
+            # translucent membranes (alpha about 0.75 in the fly) let more floor through
+            alpha = np.where((alpha > 0.3) & (alpha < 0.98), alpha * p["wing_alpha"], alpha).astype(np.float32)
         m = float((grey * body).sum() / max(body.sum(), 1))
         tone = p["walker_mean"] + p["walker_texture"] * (grey - m)
         tone = np.clip(tone, 0, 255).astype(np.float32)

@@ -11,9 +11,13 @@ What it does, as a yupi user would:
   2. one ObjectTracker, its ROI (--roi-mm square) started at the frame's
      centre (ROI.CENTER_INIT_MODE: the footage starts with the walker
      there), with
-       color:    ColorMatching, a grey band set once from frame 0 (below, or
-                 above for a bright walker, halfway between the floor's median
-                 and the darkest (brightest) 0.5 % of the central ROI);
+       color:    ColorMatching, a grey band set once from frame 0: from the
+                 darkest (for a bright walker, brightest) 0.5 % of the central
+                 ROI to --band-frac (0.25) of the way to the ROI's median;
+                 whether the walker is dark or bright is read from frame 0's
+                 centre against that median. ROI 20 mm and 0.25 were chosen on
+                 shared/footage/noise-floor alone (40 mm or 0.5 lose it there)
+                 and kept for every class;
        template: TemplateMatching with a template cut from frame 0's centre,
                  --walker-mm wide, threshold 0.3;
      and a CameraTracker on 95 % of the frame (yupi's Shi-Tomasi + LK + nudged
@@ -179,8 +183,12 @@ def main():
     error = None
     try:
         ok, trajs = scenario.track(video, pix_per_m=1.0 / mpp)
-    except Exception as e:  # yupi failing outright is a result too
-        ok, trajs, error = False, [], f"{type(e).__name__}: {e}"
+    except Exception as e:  # yupi failing outright is a result too: keep what it had
+        ok, error = False, f"{type(e).__name__}: {e}".strip()
+        try:
+            trajs = scenario._export_trajectories(1.0 / mpp)
+        except Exception:
+            trajs = []
     t_track = time.time() - t1
     if tmp is not None:
         tmp.cleanup()
