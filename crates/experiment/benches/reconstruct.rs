@@ -4,6 +4,11 @@
 //! - `reconstruct_pipeline` threads 1 and 2: the whole `reconstruct_file`
 //!   (reading, visual odometry, detection, RO, fusion, composition, truth
 //!   metrics), per frame.
+//! - `reconstruct_footage` threads 1 and 2: footage from outside the
+//!   simulator (`data/footage/brick-ant-jpeg`, 150 JPEG frames of 256 x 256
+//!   made by `tools/footage_gen.py`), as `walkertrack reconstruct FOLDER`
+//!   runs it: decoded and imported into a recording, then reconstructed
+//!   (acquisition by motion included), per frame.
 
 use std::path::PathBuf;
 
@@ -47,5 +52,28 @@ fn reconstruct_pipeline(bencher: Bencher, threads: usize) {
     let frames = (SECONDS * 30.0) as usize;
     bencher.counter(ItemsCount::new(frames)).bench(|| {
         black_box(reconstruct_file(&path, &params, &Corrections::default(), &|_| {}).expect("reconstruction"))
+    });
+}
+
+#[divan::bench(args = [1, 2], sample_count = 5, sample_size = 1)]
+fn reconstruct_footage(bencher: Bencher, threads: usize) {
+    let folder = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../data/footage/brick-ant-jpeg/frames");
+    let out = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("footage-bench-{threads}.mcap"));
+    let options = footage::ImportOptions {
+        m_per_px: 0.000634,
+        source: footage::SourceOptions {
+            fps: Some(30.0),
+            ..Default::default()
+        },
+        sync_to_disk: false,
+    };
+    let params = ReconstructParams {
+        threads,
+        ..ReconstructParams::default()
+    };
+    let frames = std::fs::read_dir(&folder).expect("the fixture").count();
+    bencher.counter(ItemsCount::new(frames)).bench(|| {
+        footage::import(&folder, &options, &out, true, None).expect("import");
+        black_box(reconstruct_file(&out, &params, &Corrections::default(), &|_| {}).expect("reconstruction"))
     });
 }

@@ -323,6 +323,9 @@ impl<'a> Locator<'a> {
         polarities: &[Polarity],
     ) -> Result<Option<f64>, ReconstructError> {
         self.candidates.clear();
+        // Through the reader that goes frame by frame: the views' reader
+        // jumps between the views' chunks.
+        self.store.full(k)?;
         let current = self.store.level(k)?;
         let positions = self.view_positions(k);
         let images: Vec<Rc<LevelImage>> = positions

@@ -811,9 +811,15 @@ impl FrameWindow<'_> {
     }
 }
 
-/// The nearest frames before and after `k` (within the search) where the
-/// walker stood at least `clearance_m` away from where it is in `k`.
-fn clear_neighbours(results: &[FrameResult], k: usize, clearance_m: f64, reach: usize) -> Vec<usize> {
+/// The nearest `per_side` frames before and after `k` (within the search)
+/// where the walker stood at least `clearance_m` away from where it is in `k`.
+fn clear_neighbours(
+    results: &[FrameResult],
+    k: usize,
+    clearance_m: f64,
+    reach: usize,
+    per_side: usize,
+) -> Vec<usize> {
     let Some(here) = results[k].walker_m else {
         return Vec::new();
     };
@@ -822,9 +828,11 @@ fn clear_neighbours(results: &[FrameResult], k: usize, clearance_m: f64, reach: 
             .walker_m
             .is_some_and(|p| p.distance(here) >= clearance_m)
     };
-    let before = (k.saturating_sub(reach)..k).rev().find(clear);
-    let after = (k + 1..(k + 1 + reach).min(results.len())).find(clear);
-    before.into_iter().chain(after).collect()
+    let before = (k.saturating_sub(reach)..k).rev().filter(clear).take(per_side);
+    let after = (k + 1..(k + 1 + reach).min(results.len()))
+        .filter(clear)
+        .take(per_side);
+    before.chain(after).collect()
 }
 
 /// Second pass: every detected walker measured against the background of
@@ -873,7 +881,8 @@ fn refine_all(
                 else {
                     continue;
                 };
-                let neighbours = clear_neighbours(results, k, clearance_m, reach);
+                let neighbours =
+                    clear_neighbours(results, k, clearance_m, reach, refine.views_per_side.max(1));
                 if neighbours.is_empty() {
                     continue;
                 }

@@ -38,6 +38,10 @@ pub struct RefineParams {
     pub roi_half_px: u32,
     /// Frames searched on each side for a clear view of the floor.
     pub max_offset_frames: usize,
+    /// The background is the mean of up to this many clear frames on each
+    /// side: more views, less of their noise (JPEG, sensor) in the
+    /// difference, which matters for a walker of low contrast.
+    pub views_per_side: usize,
     /// How far (in body lengths) the walker must have moved for a neighbour
     /// to show the floor under it.
     pub clearance_body_lengths: f64,
@@ -56,6 +60,7 @@ impl Default for RefineParams {
             enabled: true,
             roi_half_px: 24,
             max_offset_frames: 90,
+            views_per_side: 3,
             clearance_body_lengths: 1.5,
             k_noise: 4.0,
             peak_fraction: 0.2,
