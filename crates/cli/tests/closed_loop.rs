@@ -1,8 +1,8 @@
 //! The closed loop in the simulator, through `walkertrack simulate`.
 //!
 //! The quick tests run in the normal suite. The paper-length runs (lcd 7 m,
-//! atta 10 min, isopod 11.25 min, seeds 1-10) are ignored by default; run
-//! them with
+//! atta 10 min, isopod 11.25 min, atta-photo and atta-ir 10 min, seeds
+//! 1-10) are ignored by default; run them with
 //! `cargo test --release -p walkertrack --test closed_loop -- --ignored`.
 
 use std::path::PathBuf;
@@ -76,6 +76,21 @@ fn the_virtual_walker_and_the_isopod_are_kept_in_view() {
             &["--scenario", scenario, "--seed", "2", "--duration", "60"],
         );
         assert_kept_in_view(&s);
+    }
+}
+
+#[test]
+fn the_photographed_ant_and_the_infrared_one_are_kept_in_view() {
+    // A photograph of an insect on a brick photograph, JPEG, shadows, gain
+    // drift, defocus; and the same bright under infrared light on dark
+    // gravel, whose polarity the tracker finds.
+    for scenario in ["atta-photo", "atta-ir"] {
+        let (s, _) = simulate(
+            scenario,
+            &["--scenario", scenario, "--seed", "1", "--duration", "60"],
+        );
+        assert_kept_in_view(&s);
+        assert!(s["robot_path_m"].as_f64().unwrap() > 0.2, "{s:#}");
     }
 }
 
@@ -242,4 +257,16 @@ fn paper_atta_seeds_1_to_10() {
 #[ignore = "paper-length runs; run with --release -- --ignored"]
 fn paper_isopod_seeds_1_to_10() {
     paper_run("isopod");
+}
+
+#[test]
+#[ignore = "paper-length runs; run with --release -- --ignored"]
+fn paper_atta_photo_seeds_1_to_10() {
+    paper_run("atta-photo");
+}
+
+#[test]
+#[ignore = "paper-length runs; run with --release -- --ignored"]
+fn paper_atta_ir_seeds_1_to_10() {
+    paper_run("atta-ir");
 }

@@ -181,16 +181,24 @@ impl Lighting {
             })
             .collect();
         let step = 1.0 / SHADOW_GRID_PX as f32;
+        let mut row_nodes = vec![0.0f32; gw];
         for v in 0..h {
             let (j, fy) = (v / SHADOW_GRID_PX, (v % SHADOW_GRID_PX) as f32 * step);
+            for (i, r) in row_nodes.iter_mut().enumerate() {
+                let (top, bottom) = (nodes[j * gw + i], nodes[(j + 1) * gw + i]);
+                *r = top + fy * (bottom - top);
+            }
             let row = &mut out[v * w..(v + 1) * w];
             let gain_row = &gain[v * w..(v + 1) * w];
-            for (u, (o, g)) in row.iter_mut().zip(gain_row).enumerate() {
-                let (i, fx) = (u / SHADOW_GRID_PX, (u % SHADOW_GRID_PX) as f32 * step);
-                let at = |i: usize, j: usize| nodes[j * gw + i];
-                let top = at(i, j) + fx * (at(i + 1, j) - at(i, j));
-                let bottom = at(i, j + 1) + fx * (at(i + 1, j + 1) - at(i, j + 1));
-                *o = g * (top + fy * (bottom - top));
+            for (i, (cell, gains)) in row
+                .chunks_mut(SHADOW_GRID_PX)
+                .zip(gain_row.chunks(SHADOW_GRID_PX))
+                .enumerate()
+            {
+                let (a, b) = (row_nodes[i], row_nodes[i + 1]);
+                for (k, (o, g)) in cell.iter_mut().zip(gains).enumerate() {
+                    *o = g * (a + (b - a) * (k as f32 * step));
+                }
             }
         }
     }

@@ -267,14 +267,14 @@ impl Scenario {
 
     /// The photograph of a fly from Tux Paint's stamps (no photograph of an
     /// ant was found in the packages searched, `data/README.md`), scaled to
-    /// the ant's 10 mm body: 136 px of body, head to +x, its body's centre
+    /// a body of `length_mm` (the ant's 10 mm): 136 px of body, head to +x, its body's centre
     /// (legs and wings left out) at (128.5, 114.0), as `sprites.json` says;
     /// its grey levels halved, for an ant's dark cuticle and the fly's
     /// light wings made as dark as the rest.
-    fn insect_sprite(invert: bool) -> BodyParams {
+    fn insect_sprite(invert: bool, length_mm: f64) -> BodyParams {
         BodyParams {
             sprite: "builtin:fly.png".into(),
-            sprite_length_mm: 10.0,
+            sprite_length_mm: length_mm,
             sprite_body_px: 136.0,
             sprite_heading_deg: 0.0,
             sprite_gain: 0.5,
@@ -308,14 +308,16 @@ impl Scenario {
         Self {
             floor,
             sensor,
-            body: Self::insect_sprite(false),
+            body: Self::insect_sprite(false, 10.0),
             ..Self::base("atta-photo", 600.0, WalkerParams::Crw(Self::ant()))
         }
     }
 
-    /// Infrared: the same insect lit by infrared lamps, bright on a dark
-    /// gravel floor, through the low-contrast, noisier infrared sensor
-    /// (`sensor.infrared`), JPEG at quality 75.
+    /// Infrared: the same insect, an 8 mm worker, lit by infrared lamps:
+    /// bright (its grey levels inverted) on a dark gravel floor, through the
+    /// low-contrast, noisier infrared sensor (`sensor.infrared`), JPEG at
+    /// quality 75. (At 10 mm its bright wings make it 21 px long, and the
+    /// tracker's ROI, two lengths each side, 1.9 times the ant's.)
     pub fn atta_ir() -> Self {
         let floor = FloorParams {
             image: "builtin:floor-gravel.png".into(),
@@ -336,7 +338,7 @@ impl Scenario {
         Self {
             floor,
             sensor,
-            body: Self::insect_sprite(true),
+            body: Self::insect_sprite(true, 8.0),
             ..Self::base("atta-ir", 600.0, WalkerParams::Crw(Self::ant()))
         }
     }

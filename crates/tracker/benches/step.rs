@@ -1,6 +1,9 @@
 //! The real-time tracker's cost per frame: detection in the ROI, zones,
 //! predictor, odometry and controller (`Tracker::step`), on simulated frames
-//! of the ant scenario. `cargo bench -p walkertrack-tracker`.
+//! of the ant scenario, and of the ant drawn from a photograph on a brick
+//! photograph (`atta-photo`, JPEG) and bright under infrared light on gravel
+//! (`atta-ir`, polarity found, the ROI's negative taken every frame).
+//! `cargo bench -p walkertrack-tracker`.
 
 use divan::{black_box, Bencher};
 use hal::{Drive, Frame, FrameSource};
@@ -19,9 +22,8 @@ struct Recorded {
 
 /// Frames of the ant scenario with the robot creeping forward, so that the
 /// walker moves across the image and odometry changes.
-fn record(n: usize) -> Recorded {
-    let scenario = sim::Scenario::atta();
-    let mut world = sim::Simulator::new(&scenario).expect("simulator");
+fn record(scenario: &sim::Scenario, n: usize) -> Recorded {
+    let mut world = sim::Simulator::new(scenario).expect("simulator");
     let setup = RobotSetup {
         camera: *world.camera_model(),
         drive: scenario.robot.drive,
@@ -53,9 +55,10 @@ fn record(n: usize) -> Recorded {
     }
 }
 
-#[divan::bench]
-fn tracker_step(bencher: Bencher) {
-    let recorded = record(300);
+#[divan::bench(args = ["atta", "atta-photo", "atta-ir"])]
+fn tracker_step(bencher: Bencher, preset: &str) {
+    let scenario = sim::Scenario::preset(preset).expect("preset");
+    let recorded = record(&scenario, 300);
     let params = TrackerParams::default();
     let new_tracker = || {
         let mut t = Tracker::new(&params, recorded.setup).expect("tracker");

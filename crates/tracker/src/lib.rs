@@ -6,12 +6,13 @@
 //!   drive), pure and deterministic;
 //! - [`run`]: the loop over any world that implements `hal`'s
 //!   `FrameSource + Drive + Clock` (the simulator, the robot, a replay);
-//! - [`zones`], [`predictor`], [`arena`], [`history`]: its parts.
+//! - [`zones`], [`predictor`], [`arena`], [`history`], [`polarity`]: its parts.
 
 pub mod arena;
 mod error;
 pub mod history;
 pub mod params;
+pub mod polarity;
 pub mod predictor;
 mod run;
 mod tracker;
@@ -19,6 +20,7 @@ pub mod zones;
 
 pub use error::TrackerError;
 pub use params::{RoiParams, TrackerParams};
+pub use polarity::Polarity;
 pub use run::{run, Observation, RunEnd};
 pub use tracker::{Mode, RobotSetup, StepRecord, Tracker};
 pub use zones::{Radius, Zone, ZoneParams, Zones};

@@ -4,6 +4,7 @@ use robot::{CameraPointController, WheelLimits};
 use serde::{Deserialize, Serialize};
 
 use crate::arena::ArenaParams;
+use crate::polarity::Polarity;
 use crate::predictor::PredictorParams;
 use crate::zones::ZoneParams;
 use crate::TrackerError;
@@ -20,6 +21,10 @@ pub struct RoiParams {
     pub widen_per_lost_frame: f64,
     /// After this many frames without a detection, start acquisition again.
     pub reacquire_after_frames: u32,
+    /// A detection further than this many body lengths from the prediction
+    /// (at least `min_half_px`; widened with the ROI while lost) is not the
+    /// walker.
+    pub gate_body_lengths: f64,
 }
 
 impl Default for RoiParams {
@@ -29,6 +34,7 @@ impl Default for RoiParams {
             half_body_lengths: 2.0,
             widen_per_lost_frame: 1.5,
             reacquire_after_frames: 30,
+            gate_body_lengths: 1.5,
         }
     }
 }
@@ -41,6 +47,9 @@ pub struct TrackerParams {
     pub roi: RoiParams,
     pub predictor: PredictorParams,
     pub detector: vision::ThresholdParams,
+    /// Whether the walker is darker or brighter than the floor (`auto`: found
+    /// where tracking starts).
+    pub polarity: Polarity,
     pub acquisition: vision::AcquisitionParams,
     pub controller: CameraPointController,
     pub limits: WheelLimits,
@@ -62,6 +71,7 @@ impl Default for TrackerParams {
             roi: RoiParams::default(),
             predictor: PredictorParams::default(),
             detector: vision::ThresholdParams::default(),
+            polarity: Polarity::Auto,
             acquisition: vision::AcquisitionParams::default(),
             controller: CameraPointController::default(),
             limits: WheelLimits::default(),
@@ -94,6 +104,9 @@ impl TrackerParams {
                 r.widen_per_lost_frame,
                 "must be at least 1",
             );
+        }
+        if !(r.gate_body_lengths.is_finite() && r.gate_body_lengths > 0.0) {
+            return bad("roi.gate_body_lengths", r.gate_body_lengths, "must be positive");
         }
         if !(0.0..=1.0).contains(&self.min_confidence) {
             return bad("min_confidence", self.min_confidence, "must be between 0 and 1");

@@ -12,7 +12,14 @@
 //!      robot stands, until the walker moves (or from a pixel the user gave);
 //!    - *tracking*: the predicted ground position projected into the frame
 //!      centres the ROI, sized from the walker's length; the detector looks
-//!      inside it; a detection updates the predictor;
+//!      inside it; a detection further from the prediction than the gate
+//!      (`roi.gate_body_lengths` body lengths, at least `roi.min_half_px`,
+//!      widening with the ROI while lost) is a floor feature, not the
+//!      walker, and is looked for again in a tighter ROI; a detection
+//!      updates the predictor;
+//!    - *polarity*: a walker brighter than the floor (infrared light) is
+//!      looked for in the negative image ([`crate::polarity`]); with
+//!      `polarity = "auto"` the polarity is found where tracking starts;
 //!    - *lost*: no detection: the ROI widens every frame, the robot stops,
 //!      and after `roi.reacquire_after_frames` acquisition starts again.
 //!      No position is ever made up for a frame without a detection.
@@ -33,6 +40,7 @@ use vision::{Acquisition, AcquisitionResult, Detection, Detector, GrayView, Roi,
 
 use crate::history::PoseHistory;
 use crate::params::TrackerParams;
+use crate::polarity::{Negative, Polarity};
 use crate::predictor::WalkerPredictor;
 use crate::zones::{Zone, Zones};
 use crate::TrackerError;
@@ -84,6 +92,11 @@ pub struct Tracker {
     zones: Zones,
     detector: ThresholdDetector,
     acquisition: Acquisition,
+    /// Acquisition on the negative image (a bright walker).
+    acquisition_bright: Acquisition,
+    negative: Negative,
+    /// Whether the walker is brighter than the floor; `None` until found.
+    bright: Option<bool>,
     odometry: Odometry,
     last_counts: Option<EncoderCounts>,
     history: PoseHistory,
@@ -106,6 +119,13 @@ impl Tracker {
             zones,
             detector: ThresholdDetector::new(params.detector)?,
             acquisition: Acquisition::new(params.acquisition)?,
+            acquisition_bright: Acquisition::new(params.acquisition)?,
+            negative: Negative::default(),
+            bright: match params.polarity {
+                Polarity::Auto => None,
+                Polarity::Dark => Some(false),
+                Polarity::Bright => Some(true),
+            },
             odometry: Odometry::new(setup.drive, setup.start_pose, OdometryMethod::RungeKutta2),
             last_counts: None,
             history: PoseHistory::new(64),
@@ -129,6 +149,11 @@ impl Tracker {
 
     pub fn mode(&self) -> Mode {
         self.mode
+    }
+
+    /// Whether the walker is brighter than the floor, once known.
+    pub fn bright_walker(&self) -> Option<bool> {
+        self.bright
     }
 
     /// Starts from a pixel the user points at (where the camera was put down
@@ -191,11 +216,64 @@ impl Tracker {
         self.history.push(encoders.time_s, self.odometry.pose());
     }
 
+    /// The detector in `roi` of the frame (`bright = false`) or of its negative.
+    fn detect(
+        &mut self,
+        view: &GrayView<'_>,
+        roi: &Roi,
+        bright: bool,
+        expected: Option<Vec2>,
+        area: Option<f64>,
+    ) -> Option<Detection> {
+        if bright {
+            let negative = self.negative.of_region(view, roi);
+            self.detector.detect(&negative, roi, expected, area)
+        } else {
+            self.detector.detect(view, roi, expected, area)
+        }
+    }
+
+    /// The detector in `roi` with the walker's polarity, or, while it is
+    /// not known, with both, keeping the more confident (and its polarity).
+    fn detect_finding_polarity(
+        &mut self,
+        view: &GrayView<'_>,
+        roi: &Roi,
+        expected: Vec2,
+    ) -> Option<Detection> {
+        if let Some(bright) = self.bright {
+            return self.detect(view, roi, bright, Some(expected), None);
+        }
+        let dark = self.detect(view, roi, false, Some(expected), None);
+        let light = self.detect(view, roi, true, Some(expected), None);
+        // The walker is where tracking starts: the detection nearer the
+        // starting point wins; within a few pixels of each other, the more
+        // confident (a floor feature of the other polarity beside the
+        // walker, a bright seam by a dark ant, stands out less).
+        let (detection, bright) = match (dark, light) {
+            (Some(d), Some(l)) => {
+                let (dd, dl) = (d.position_px.distance(expected), l.position_px.distance(expected));
+                let nearer_light = dl + POLARITY_TIE_PX < dd;
+                let tie = (dd - dl).abs() <= POLARITY_TIE_PX;
+                if nearer_light || (tie && l.confidence > d.confidence) {
+                    (l, true)
+                } else {
+                    (d, false)
+                }
+            }
+            (Some(d), None) => (d, false),
+            (None, Some(l)) => (l, true),
+            (None, None) => return None,
+        };
+        self.bright = Some(bright);
+        Some(detection)
+    }
+
     fn acquire(&mut self, view: &GrayView<'_>, time_s: f64, robot: &Pose2) -> Option<Detection> {
         if let Some(pixel) = self.start_pixel.take() {
             let half = 2.0 * self.params.roi.min_half_px;
             let found = Roi::around(pixel, half, view.width, view.height)
-                .and_then(|roi| self.detector.detect(view, &roi, Some(pixel), None));
+                .and_then(|roi| self.detect_finding_polarity(view, &roi, pixel));
             if let Some(detection) = found {
                 self.found(time_s, robot, &detection);
                 return Some(detection);
@@ -204,17 +282,28 @@ impl Tracker {
         // Frame differencing needs a still camera: the robot stops first.
         if self.last_command != WheelSpeeds::ZERO {
             self.acquisition.reset();
+            self.acquisition_bright.reset();
             return None;
         }
-        match self.acquisition.update(view) {
-            AcquisitionResult::Found { position_px } => {
-                let roi = Roi::around(position_px, self.params.roi.min_half_px, view.width, view.height)?;
-                let detection = self.detector.detect(view, &roi, Some(position_px), None)?;
-                self.found(time_s, robot, &detection);
-                Some(detection)
+        // What got darker (a dark walker moved there) in the frame, what got
+        // brighter in its negative; both while the polarity is unknown.
+        let mut position = None;
+        if self.bright != Some(true) {
+            if let AcquisitionResult::Found { position_px } = self.acquisition.update(view) {
+                position = Some(position_px);
             }
-            AcquisitionResult::Waiting => None,
         }
+        if position.is_none() && self.bright != Some(false) {
+            let negative = self.negative.of_frame(view);
+            if let AcquisitionResult::Found { position_px } = self.acquisition_bright.update(&negative) {
+                position = Some(position_px);
+            }
+        }
+        let position_px = position?;
+        let roi = Roi::around(position_px, self.params.roi.min_half_px, view.width, view.height)?;
+        let detection = self.detect_finding_polarity(view, &roi, position_px)?;
+        self.found(time_s, robot, &detection);
+        Some(detection)
     }
 
     fn found(&mut self, time_s: f64, robot: &Pose2, detection: &Detection) {
@@ -248,16 +337,19 @@ impl Tracker {
             .setup
             .camera
             .ground_to_pixel(camera_pose, predictor.predict(time_s));
-        let p = &self.params.roi;
+        let p = self.params.roi;
         let base_half = p.min_half_px.max(p.half_body_lengths * self.body_length_px);
         let widen = p.widen_per_lost_frame.powi(self.lost_frames.min(16) as i32);
         let half = (base_half * widen).min(f64::from(view.width.max(view.height)));
         let roi = Roi::around(expected_px, half, view.width, view.height);
         let min_confidence = self.params.min_confidence;
         let area = self.body_area_px;
+        let gate_px = p.min_half_px.max(p.gate_body_lengths * self.body_length_px) * widen;
+        let bright = self.bright.unwrap_or(false);
         let mut detect_in = |roi: Option<Roi>| {
-            roi.and_then(|r| self.detector.detect(view, &r, Some(expected_px), area))
+            roi.and_then(|r| self.detect(view, &r, bright, Some(expected_px), area))
                 .filter(|d| d.confidence >= min_confidence)
+                .filter(|d| d.position_px.distance(expected_px) <= gate_px)
         };
         // A dark line through the ROI (a wood seam) can join the walker into
         // one component that fails the detector's tests; a tighter ROI cuts
@@ -283,6 +375,7 @@ impl Tracker {
                     self.mode = Mode::Acquiring;
                     self.predictor = None;
                     self.acquisition.reset();
+                    self.acquisition_bright.reset();
                 }
             }
         }
@@ -319,6 +412,10 @@ impl Tracker {
         command
     }
 }
+
+/// Detections of the two polarities whose distances to the starting point
+/// differ by less than this are told apart by their confidence, pixels.
+const POLARITY_TIE_PX: f64 = 4.0;
 
 fn view_of(frame: &Frame) -> Result<GrayView<'_>, TrackerError> {
     GrayView::new(frame.width_px, frame.height_px, &frame.pixels).ok_or_else(|| TrackerError::BadFrame {

@@ -3,11 +3,14 @@
 //! 1. **Threshold** `T` (grey levels; a pixel is dark when `I < T`): fixed,
 //!    or Otsu's on the ROI's histogram, `t* = argmax_t w0 w1 (m0 - m1)^2`
 //!    (class weights `w`, class means `m`, class 0 the levels `<= t`),
-//!    capped at the midpoint between the bright class mean `m1` and the
-//!    level `l` of the darkest `min_area_px` pixels: `T = min(t* + 1,
-//!    (m1 + l) / 2 + 1)` (on a textured floor Otsu's split falls between
+//!    capped at the midpoint between the floor and the level `l` of the
+//!    darkest `min_area_px` pixels, the floor being both the bright class
+//!    mean `m1` and the ROI's median `M`: `T = min(t* + 1, (m1 + l) / 2 +
+//!    1, (M + l) / 2 + 1)` (on a textured floor Otsu's split falls between
 //!    the floor's own dark features and the rest; the cap keeps the cut at
-//!    the walker's half contrast, and leaves fewer components to label).
+//!    the walker's half contrast, and leaves fewer components to label; the
+//!    median cap matters on floors of two levels, bricks and light mortar,
+//!    where `m1` is the mortar's and the bricks would fall under the cut).
 //!    Otsu's split always exists, even on a bare floor, so it is accepted
 //!    only if the ROI holds something clearly dark, `m1 - l >=
 //!    min_contrast_level`, and the classes separate, `eta = sigma_B^2 /
@@ -272,7 +275,14 @@ impl ThresholdDetector {
                         seen >= self.params.min_area_px
                     })
                     .unwrap_or(255) as f64;
-                let capped = level.min((0.5 * (bright + darkest)) as u32 + 1);
+                // The floor's level is the ROI's median as well as Otsu's
+                // bright class: on a floor of two levels (bricks and light
+                // mortar) Otsu's split falls between them, and half way
+                // from the mortar to the walker would take the bricks in.
+                let median = quantile(&hist, hist.iter().sum(), 0.5);
+                let capped = level
+                    .min((0.5 * (bright + darkest)) as u32 + 1)
+                    .min((0.5 * (median + darkest)) as u32 + 1);
                 (bright - darkest >= self.params.min_contrast_level && eta >= self.params.min_separation)
                     .then_some(capped)
             }
