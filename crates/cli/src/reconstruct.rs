@@ -1,7 +1,8 @@
 //! `walkertrack reconstruct INPUT --out DIR`: the walker's trajectory on the
-//! ground from a recording, or from footage (a folder of images or a video
-//! file, with `--m-per-px` and `--fps`), which is first imported into
-//! `DIR/footage.mcap` so it is read like any recording (MVO only then).
+//! ground from a recording, or from footage with `--m-per-px` and `--fps`:
+//! a folder of images, read where it is, or a video file, first imported
+//! into `DIR/footage.mcap` (ffmpeg reads a video only in order). Footage has
+//! no encoder ticks: MVO alone places the camera.
 
 use std::path::PathBuf;
 
@@ -150,28 +151,32 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         );
     }
     prepare_dir(&args.out, args.overwrite)?;
-    let recording_path = if is_recording {
-        args.input.clone()
+    // A folder of images is read where it is, each image decoded when a
+    // pass needs it; a video (which ffmpeg reads only in order) is
+    // imported into a recording first.
+    let (store, input_path): (Box<dyn reconstruct::FrameStore>, PathBuf) = if is_recording {
+        let recording = recording::Recording::open(&args.input)?;
+        if recording.recovery().truncated {
+            eprintln!(
+                "walkertrack: note: {} was cut off; using the {} frames recovered",
+                args.input.display(),
+                recording.frame_count()
+            );
+        }
+        (Box::new(recording), args.input.clone())
+    } else if args.input.is_dir() {
+        let (m_per_px, fps) = footage_scale(args)?;
+        let images = reconstruct::ImageFootage::open(&args.input, m_per_px, fps)?;
+        (Box::new(images), args.input.clone())
     } else {
-        import_footage(args)?
+        let path = import_footage(args)?;
+        (Box::new(recording::Recording::open(&path)?), path)
     };
-    let recording = recording::Recording::open(&recording_path)?;
-    if recording.recovery().truncated {
-        eprintln!(
-            "walkertrack: note: {} was cut off; using the {} frames recovered",
-            recording_path.display(),
-            recording.frame_count()
-        );
-    }
     // The refinement reads every frame a second time.
     let passes = 1 + u64::from(params.refine.enabled);
-    let bar = progress_bar(
-        !args.quiet,
-        passes * recording.frame_count() as u64,
-        "reconstructing",
-    );
-    let reconstruction = reconstruct::reconstruct(&recording, &params, &corrections, &|n| bar.inc(n))
-        .with_context(|| format!("cannot reconstruct {}", recording_path.display()))?;
+    let bar = progress_bar(!args.quiet, passes * store.frame_count() as u64, "reconstructing");
+    let reconstruction = reconstruct::reconstruct(store.as_ref(), &params, &corrections, &|n| bar.inc(n))
+        .with_context(|| format!("cannot reconstruct {}", input_path.display()))?;
     bar.finish_and_clear();
     output::write_all(&reconstruction, &args.out, "walker")?;
     let s = &reconstruction.summary;
@@ -228,13 +233,19 @@ fn progress_bar(show: bool, total: u64, what: &str) -> indicatif::ProgressBar {
 }
 
 /// Imports footage into `DIR/footage.mcap`.
-fn import_footage(args: &Args) -> anyhow::Result<PathBuf> {
+/// Footage's scale and frame rate, which the user must give.
+fn footage_scale(args: &Args) -> anyhow::Result<(f64, f64)> {
     let (Some(m_per_px), Some(fps)) = (args.m_per_px, args.fps) else {
         anyhow::bail!(
             "{}: footage needs --m-per-px (metres per pixel) and --fps (frames per second)",
             args.input.display()
         );
     };
+    Ok((m_per_px, fps))
+}
+
+fn import_footage(args: &Args) -> anyhow::Result<PathBuf> {
+    let (m_per_px, fps) = footage_scale(args)?;
     let options = footage::ImportOptions {
         m_per_px,
         source: footage::SourceOptions {

@@ -6,7 +6,7 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-const SIDE: usize = 160;
+const SIDE: usize = 256;
 const M_PER_PX: f64 = 0.000634;
 const FRAMES: usize = 150;
 const FPS: f64 = 30.0;
@@ -26,11 +26,35 @@ fn scratch(name: &str) -> PathBuf {
 }
 
 /// The floor's grey level at a ground point (m): blotches about 2 cm
-/// across, darker than a walker in places, and fine grain.
+/// across, darker (or brighter) than the walker in places, over value
+/// noise at 1.2 and 3 mm (corners for visual odometry, no finer than a lens
+/// passes: finer patterns alias, and their moire moves against the floor).
 fn floor(x: f64, y: f64) -> f64 {
     let blotches = 45.0 * (x * 170.0 + 0.3).sin() * (y * 150.0 - 0.7).cos() + 30.0 * ((x + y) * 260.0).sin();
-    let grain = 12.0 * (x * 2300.0 + 1.1).sin() * (y * 2900.0).cos() + 6.0 * ((x - y) * 4100.0).sin();
-    140.0 + blotches + grain
+    140.0
+        + blotches
+        + 22.0 * value_noise(x / 0.003, y / 0.003)
+        + 14.0 * value_noise(x / 0.0012 + 17.0, y / 0.0012)
+}
+
+/// Smoothly interpolated lattice noise in [-1, 1], from a hash of the
+/// lattice point: the same everywhere it is asked, without a generator.
+fn value_noise(x: f64, y: f64) -> f64 {
+    let lattice = |i: i64, j: i64| {
+        let mut h =
+            (i as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ (j as u64).wrapping_mul(0xC2B2_AE3D_27D4_EB4F);
+        h ^= h >> 29;
+        h = h.wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        h ^= h >> 32;
+        (h % 2001) as f64 / 1000.0 - 1.0
+    };
+    let (i, j) = (x.floor(), y.floor());
+    let smooth = |t: f64| t * t * (3.0 - 2.0 * t);
+    let (fx, fy) = (smooth(x - i), smooth(y - j));
+    let (i, j) = (i as i64, j as i64);
+    let top = lattice(i, j) * (1.0 - fx) + lattice(i + 1, j) * fx;
+    let bottom = lattice(i, j + 1) * (1.0 - fx) + lattice(i + 1, j + 1) * fx;
+    top * (1.0 - fy) + bottom * fy
 }
 
 /// Frame `k`: the camera pose (x, y, theta) and the walker's ground

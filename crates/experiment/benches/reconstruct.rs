@@ -7,14 +7,14 @@
 //! - `reconstruct_footage` threads 1 and 2: footage from outside the
 //!   simulator (`data/footage/brick-ant-jpeg`, 150 JPEG frames of 256 x 256
 //!   made by `tools/footage_gen.py`), as `walkertrack reconstruct FOLDER`
-//!   runs it: decoded and imported into a recording, then reconstructed
-//!   (acquisition by motion included), per frame.
+//!   runs it: each image decoded where a pass needs it (no import),
+//!   acquisition by motion included, per frame.
 
 use std::path::PathBuf;
 
 use divan::counter::ItemsCount;
 use divan::{black_box, Bencher};
-use reconstruct::{reconstruct_file, Corrections, ReconstructParams};
+use reconstruct::{reconstruct, reconstruct_file, Corrections, ImageFootage, ReconstructParams};
 
 fn main() {
     divan::main();
@@ -58,22 +58,12 @@ fn reconstruct_pipeline(bencher: Bencher, threads: usize) {
 #[divan::bench(args = [1, 2], sample_count = 5, sample_size = 1)]
 fn reconstruct_footage(bencher: Bencher, threads: usize) {
     let folder = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../data/footage/brick-ant-jpeg/frames");
-    let out = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("footage-bench-{threads}.mcap"));
-    let options = footage::ImportOptions {
-        m_per_px: 0.000634,
-        source: footage::SourceOptions {
-            fps: Some(30.0),
-            ..Default::default()
-        },
-        sync_to_disk: false,
-    };
     let params = ReconstructParams {
         threads,
         ..ReconstructParams::default()
     };
-    let frames = std::fs::read_dir(&folder).expect("the fixture").count();
-    bencher.counter(ItemsCount::new(frames)).bench(|| {
-        footage::import(&folder, &options, &out, true, None).expect("import");
-        black_box(reconstruct_file(&out, &params, &Corrections::default(), &|_| {}).expect("reconstruction"))
+    bencher.counter(ItemsCount::new(150usize)).bench(|| {
+        let footage = ImageFootage::open(&folder, 0.000634, 30.0).expect("the fixture");
+        black_box(reconstruct(&footage, &params, &Corrections::default(), &|_| {}).expect("reconstruction"))
     });
 }

@@ -31,6 +31,12 @@ pub enum FootageError {
          in natural order of their names)"
     )]
     EmptyFolder { dir: PathBuf },
+    #[error("{dir}: no image {index}; the folder holds {images}")]
+    NoSuchImage {
+        dir: PathBuf,
+        index: usize,
+        images: usize,
+    },
     /// Images carry no timing, so their frame rate must be given.
     #[error("{path}: a folder of images has no frame rate; give the rate the frames were taken at (--fps)")]
     FpsRequired { path: PathBuf },

@@ -42,9 +42,10 @@ impl Format {
     }
 }
 
-/// The images of one folder, read one at a time in natural order.
+/// The images of one folder, in natural order of their names: read one
+/// after the other, or by position.
 #[derive(Debug)]
-pub(crate) struct ImageFolder {
+pub struct ImageFolder {
     files: Vec<PathBuf>,
     next: usize,
     width_px: u32,
@@ -104,12 +105,41 @@ impl ImageFolder {
         self.files.len()
     }
 
+    /// Never true: opening refuses a folder without images.
+    pub fn is_empty(&self) -> bool {
+        self.files.is_empty()
+    }
+
+    /// The folder the images are in.
+    pub fn dir(&self) -> &Path {
+        self.files[0].parent().unwrap_or(Path::new("."))
+    }
+
     /// Decodes the next image into `grey` (`width * height` bytes);
     /// `Ok(false)` after the last. Fails, naming the file, when it does not
     /// decode or differs in size from the first.
     pub fn read_into(&mut self, grey: &mut [u8]) -> Result<bool, FootageError> {
-        let Some(file) = self.files.get(self.next) else {
+        if self.next >= self.files.len() {
             return Ok(false);
+        }
+        let mut scratch = std::mem::take(&mut self.scratch);
+        let read = self.read_at(self.next, &mut scratch, grey);
+        self.scratch = scratch;
+        read?;
+        self.next += 1;
+        Ok(true)
+    }
+
+    /// Decodes image `index` (in natural order) into `grey`, whatever was
+    /// read before: the folder is random access. `scratch` holds decoded
+    /// pixels that are not already 8-bit grey.
+    pub fn read_at(&self, index: usize, scratch: &mut Vec<u8>, grey: &mut [u8]) -> Result<(), FootageError> {
+        let Some(file) = self.files.get(index) else {
+            return Err(FootageError::NoSuchImage {
+                dir: self.dir().to_path_buf(),
+                index,
+                images: self.files.len(),
+            });
         };
         let expected = Expected {
             first: &self.files[0],
@@ -117,11 +147,9 @@ impl ImageFolder {
             height_px: self.height_px,
         };
         match Format::of(file) {
-            Some(Format::Jpeg) => read_jpeg(file, &expected, grey)?,
-            _ => read_png(file, &expected, &mut self.scratch, grey)?,
+            Some(Format::Jpeg) => read_jpeg(file, &expected, grey),
+            _ => read_png(file, &expected, scratch, grey),
         }
-        self.next += 1;
-        Ok(true)
     }
 }
 

@@ -11,6 +11,8 @@
 //!   weights, 16-bit samples are rounded to 8 bits (`grey`).
 //! - Videos (`video`): any file the installed `ffmpeg` decodes, through the
 //!   `ffmpeg` and `ffprobe` programs (no C library is linked).
+//! - [`ImageFolder`] also reads a folder's images by position, so the
+//!   offline reconstruction can read footage without importing it.
 //! - Timing (`source`): frame `k` is captured at `k / fps`, with the given
 //!   exposure, and available at once. Frames keep their size: the camera
 //!   model is built for it.
@@ -26,5 +28,6 @@ mod source;
 mod video;
 
 pub use error::FootageError;
+pub use images::ImageFolder;
 pub use import::{footage_calibration, import, ImportOptions, ImportSummary, SOURCE_NAME};
 pub use source::{FootageSource, SourceOptions, MAX_FRAME_PIXELS};

@@ -8,6 +8,8 @@ use thiserror::Error;
 pub enum ReconstructError {
     #[error(transparent)]
     Recording(#[from] recording::RecordingError),
+    #[error(transparent)]
+    Footage(#[from] footage::FootageError),
     #[error("{path}: the recording holds no frames; there is nothing to reconstruct")]
     NoFrames { path: PathBuf },
     #[error(

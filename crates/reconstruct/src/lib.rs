@@ -17,6 +17,7 @@
 pub mod corrections;
 pub mod detect;
 mod error;
+pub mod frames;
 pub mod fusion;
 pub mod locate;
 pub mod metrics;
@@ -29,6 +30,7 @@ pub mod wheel_odometry;
 pub use corrections::{Correction, Corrections};
 pub use detect::{DetectionParams, PolarityChoice};
 pub use error::ReconstructError;
+pub use frames::{FrameRead, FrameStore, ImageFootage};
 pub use fusion::{FusedPose, FusionParams, StepSource};
 pub use metrics::{CameraErrors, WalkerErrors};
 pub use motion::Polarity;

@@ -42,11 +42,11 @@
 //! reads about five frames a second of input twice.
 
 use std::collections::{HashMap, VecDeque};
-use std::path::{Path, PathBuf};
 use std::rc::Rc;
+use std::sync::Arc;
 
+use crate::frames::{FrameStore, Pixels};
 use geometry::{CameraModel, Pose2, Vec2};
-use recording::{FrameReader, Recording};
 use vision::{GrayView, Roi, ThresholdDetector, ThresholdMode, ThresholdParams};
 
 use crate::detect::{DetectionParams, PolarityChoice};
@@ -85,7 +85,9 @@ pub struct Located {
 
 /// The frames and the camera's trajectory the walker is searched in.
 pub struct LocateInput<'a> {
-    pub recording: &'a Recording,
+    pub store: &'a dyn FrameStore,
+    /// The frames' pixels, when the first pass kept them.
+    pub kept: Option<&'a [Arc<Vec<u8>>]>,
     pub camera: &'a CameraModel,
     /// Camera pose of each frame, relative to the first frame's.
     pub poses: &'a [Pose2],
@@ -120,7 +122,7 @@ pub fn locate(input: &LocateInput<'_>, params: &DetectionParams) -> Result<Locat
         }
         None => {
             let (anchor, polarity) = locator.acquire()?.ok_or_else(|| ReconstructError::NothingMoved {
-                path: input.recording.path().to_path_buf(),
+                path: input.store.path().to_path_buf(),
                 frames: input.poses.len(),
             })?;
             (vec![anchor], polarity)
@@ -233,7 +235,7 @@ struct Locator<'a> {
     /// Frames of the views: multiples of this.
     grid: usize,
     view_offsets: Vec<usize>,
-    store: FrameStore<'a>,
+    store: FrameCache<'a>,
     mapper: MotionMapper,
     candidates: Vec<Candidate>,
     appearance: Appearance,
@@ -261,8 +263,8 @@ impl<'a> Locator<'a> {
             size,
             polarity: Polarity::Dark,
             grid,
-            store: FrameStore::new(
-                input.recording,
+            store: FrameCache::new(
+                input,
                 level,
                 grid,
                 2 * view_offsets.last().copied().unwrap_or(1) / grid + 8,
@@ -321,16 +323,17 @@ impl<'a> Locator<'a> {
         k: usize,
         centre: Option<(Vec2, f64)>,
         polarities: &[Polarity],
+        coarse: bool,
     ) -> Result<Option<f64>, ReconstructError> {
         self.candidates.clear();
         // Through the reader that goes frame by frame: the views' reader
         // jumps between the views' chunks.
         self.store.full(k)?;
-        let current = self.store.level(k)?;
+        let current = self.store.image(k, coarse)?;
         let positions = self.view_positions(k);
         let images: Vec<Rc<LevelImage>> = positions
             .iter()
-            .map(|&j| self.store.level(j))
+            .map(|&j| self.store.image(j, coarse))
             .collect::<Result<_, _>>()?;
         let camera = self.input.camera;
         let views: Vec<View<'_>> = positions
@@ -417,7 +420,9 @@ impl<'a> Locator<'a> {
             let end = (start + window).min(n);
             let mut layers: Vec<(usize, Vec<Candidate>)> = Vec::new();
             for k in (start..end).step_by(step) {
-                self.motion(k, None, polarities)?;
+                // One level coarser: the walker only has to be found, not
+                // measured, and the whole frame costs a quarter.
+                self.motion(k, None, polarities, true)?;
                 let mut found = self.candidates.clone();
                 found.truncate(8);
                 layers.push((k, found));
@@ -512,9 +517,9 @@ impl<'a> Locator<'a> {
         let polarity = [self.polarity];
         let lost = gate_px > max_gate_px;
         let sigma = if lost {
-            self.motion(k, None, &polarity)?
+            self.motion(k, None, &polarity, true)?
         } else {
-            self.motion(k, Some((predicted, gate_px + length_px)), &polarity)?
+            self.motion(k, Some((predicted, gate_px + length_px)), &polarity, false)?
         };
         let k_noise = self.params.motion.k_noise;
         let chosen = if lost {
@@ -662,84 +667,84 @@ fn frame_rate(times_s: &[f64]) -> f64 {
     1.0 / steps[steps.len() / 2]
 }
 
-/// Frames of the recording, reduced and kept while they serve as views.
-struct FrameStore<'r> {
-    path: PathBuf,
-    /// Only frames on this grid (and the first and last) are kept: the views.
+/// Frames of the input, reduced and kept while they serve as views.
+struct FrameCache<'r> {
+    /// Only frames on this grid (and the last) are kept: the views.
     grid: usize,
     last: usize,
-    current: FrameReader<'r>,
-    views: FrameReader<'r>,
+    /// Frame by frame (the frame being located)...
+    current: Pixels<'r>,
+    /// ...and the views, which jump ahead.
+    views: Pixels<'r>,
     width: usize,
     height: usize,
     level: u32,
     capacity: usize,
     levels: HashMap<usize, Rc<LevelImage>>,
     order: VecDeque<usize>,
-    full: Option<(usize, Rc<Vec<u8>>)>,
+    /// The same one level coarser, for whole-frame searches.
+    coarse: HashMap<usize, Rc<LevelImage>>,
+    coarse_order: VecDeque<usize>,
+    full: Option<(usize, Arc<Vec<u8>>)>,
 }
 
-impl<'r> FrameStore<'r> {
+impl<'r> FrameCache<'r> {
     fn new(
-        recording: &'r Recording,
+        input: &LocateInput<'r>,
         level: u32,
         grid: usize,
         capacity: usize,
     ) -> Result<Self, ReconstructError> {
-        let calibration = recording.calibration();
+        let calibration = input.store.calibration();
         Ok(Self {
-            path: recording.path().to_path_buf(),
             grid,
-            last: recording.frame_count().saturating_sub(1),
-            current: recording.reader()?,
-            views: recording.reader()?,
+            last: input.store.frame_count().saturating_sub(1),
+            current: Pixels::new(input.store, input.kept)?,
+            views: Pixels::new(input.store, input.kept)?,
             width: calibration.width_px as usize,
             height: calibration.height_px as usize,
             level,
             capacity,
             levels: HashMap::new(),
             order: VecDeque::new(),
+            coarse: HashMap::new(),
+            coarse_order: VecDeque::new(),
             full: None,
         })
     }
 
-    fn read(
-        reader: &mut FrameReader<'r>,
-        path: &Path,
-        k: usize,
-        width: usize,
-        height: usize,
-    ) -> Result<Vec<u8>, ReconstructError> {
-        let frame = reader.frame(k)?.frame;
-        if frame.pixels.len() != width * height {
-            return Err(ReconstructError::FrameSize {
-                path: path.to_path_buf(),
-                position: k,
-                width_px: frame.width_px,
-                height_px: frame.height_px,
-                want_width_px: width as u32,
-                want_height_px: height as u32,
-            });
-        }
-        Ok(frame.pixels)
-    }
-
     /// The pixels of frame `k` (the frame being located).
-    fn full(&mut self, k: usize) -> Result<Rc<Vec<u8>>, ReconstructError> {
+    fn full(&mut self, k: usize) -> Result<Arc<Vec<u8>>, ReconstructError> {
         if let Some((position, pixels)) = &self.full {
             if *position == k {
                 return Ok(pixels.clone());
             }
         }
-        let pixels = Rc::new(Self::read(
-            &mut self.current,
-            &self.path,
-            k,
-            self.width,
-            self.height,
-        )?);
+        let pixels = self.current.get(k)?;
         self.full = Some((k, pixels.clone()));
         Ok(pixels)
+    }
+
+    /// Frame `k` at the working level, or one coarser (where the image
+    /// stays at least 32 pixels on each side).
+    fn image(&mut self, k: usize, coarse: bool) -> Result<Rc<LevelImage>, ReconstructError> {
+        if !coarse || (self.width.min(self.height) >> (self.level + 1)) < 32 {
+            return self.level(k);
+        }
+        if let Some(image) = self.coarse.get(&k) {
+            return Ok(image.clone());
+        }
+        let image = Rc::new(self.level(k)?.halved());
+        if k % self.grid == 0 || k == self.last {
+            if self.coarse_order.len() >= self.capacity {
+                if let Some(old) = self.coarse_order.pop_front() {
+                    self.coarse.remove(&old);
+                }
+            }
+            self.coarse_order.push_back(k);
+            self.coarse.insert(k, image.clone());
+        }
+        Ok(image)
     }
 
     /// Frame `k` reduced to the working level.
@@ -749,13 +754,7 @@ impl<'r> FrameStore<'r> {
         }
         let pixels = match &self.full {
             Some((position, pixels)) if *position == k => pixels.clone(),
-            _ => Rc::new(Self::read(
-                &mut self.views,
-                &self.path,
-                k,
-                self.width,
-                self.height,
-            )?),
+            _ => self.views.get(k)?,
         };
         let image = Rc::new(LevelImage::from_frame(
             &pixels,

@@ -115,26 +115,46 @@ impl LevelImage {
         let (w, h) = (width / block, height / block);
         let mut out = vec![0.0f32; w * h];
         let scale = 1.0 / (block * block) as f32;
-        for j in 0..h {
+        // Sums of each block's columns, one block row at a time.
+        let mut sums = vec![0u32; w * block];
+        for (j, out_row) in out.chunks_exact_mut(w.max(1)).enumerate().take(h) {
+            sums.fill(0);
             for dv in 0..block {
                 let row = &pixels[(j * block + dv) * width..][..w * block];
-                for (i, value) in out[j * w..(j + 1) * w].iter_mut().enumerate() {
-                    let s: u32 = row[i * block..(i + 1) * block]
-                        .iter()
-                        .map(|&p| u32::from(p))
-                        .sum();
-                    *value += s as f32;
+                for (sum, &p) in sums.iter_mut().zip(row) {
+                    *sum += u32::from(p);
                 }
             }
-        }
-        for v in &mut out {
-            *v *= scale;
+            for (value, columns) in out_row.iter_mut().zip(sums.chunks_exact(block)) {
+                *value = columns.iter().sum::<u32>() as f32 * scale;
+            }
         }
         Self {
             level,
             width: w,
             height: h,
             pixels: out,
+        }
+    }
+
+    /// This image reduced once more (level `L + 1`), by 2 x 2 means.
+    pub fn halved(&self) -> Self {
+        let (w, h) = (self.width / 2, self.height / 2);
+        let mut pixels = vec![0.0f32; w * h];
+        for j in 0..h {
+            let (a, b) = (
+                &self.pixels[2 * j * self.width..],
+                &self.pixels[(2 * j + 1) * self.width..],
+            );
+            for i in 0..w {
+                pixels[j * w + i] = 0.25 * (a[2 * i] + a[2 * i + 1] + b[2 * i] + b[2 * i + 1]);
+            }
+        }
+        Self {
+            level: self.level + 1,
+            width: w,
+            height: h,
+            pixels,
         }
     }
 
@@ -593,6 +613,24 @@ mod tests {
         let back = image.from_level(image.to_level(p));
         assert!(back.distance(p) < 1e-12);
         assert_eq!(image.from_level(Vec2::new(0.0, 0.0)), Vec2::new(0.5, 0.5));
+    }
+
+    #[test]
+    fn halving_a_level_image_is_the_next_level_of_the_frame() {
+        let pixels: Vec<u8> = (0..48 * 40)
+            .map(|i| ((i * 37 + i / 48 * 11) % 251) as u8)
+            .collect();
+        for level in 0..3 {
+            let halved = LevelImage::from_frame(&pixels, 48, 40, level).halved();
+            let direct = LevelImage::from_frame(&pixels, 48, 40, level + 1);
+            assert_eq!(
+                (halved.width, halved.height, halved.level),
+                (direct.width, direct.height, direct.level)
+            );
+            for (a, b) in halved.pixels.iter().zip(&direct.pixels) {
+                assert!((a - b).abs() < 1e-3, "level {level}: {a} vs {b}");
+            }
+        }
     }
 
     #[test]

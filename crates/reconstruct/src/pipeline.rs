@@ -15,6 +15,8 @@ use std::path::Path;
 
 use geometry::{CameraModel, Pose2, Similarity2, Vec2};
 use rayon::prelude::*;
+use std::sync::Arc;
+
 use recording::{Recording, TruthRecord};
 use robot::EncoderReading;
 use serde::{Deserialize, Serialize};
@@ -24,6 +26,7 @@ use vision::{
 
 use crate::corrections::{Correction, Corrections};
 use crate::detect::DetectionParams;
+use crate::frames::{FrameStore, Pixels};
 use crate::fusion::{fuse, FusedPose, FusionParams, VisualStep};
 use crate::locate::{locate, Anchor, LocateInput, Located};
 use crate::metrics::{camera_errors, path_length, walker_errors, CameraErrors, WalkerErrors};
@@ -64,6 +67,9 @@ pub struct ReconstructParams {
     pub refine: RefineParams,
     /// Worker threads; 0 uses every core.
     pub threads: usize,
+    /// The first pass keeps every frame's pixels for the later ones when
+    /// they fit in this many mebibytes (else they are read again).
+    pub memory_budget_mb: u64,
 }
 
 impl ReconstructParams {
@@ -125,6 +131,7 @@ impl Default for ReconstructParams {
             fusion: FusionParams::default(),
             refine: RefineParams::default(),
             threads: 0,
+            memory_budget_mb: 2048,
         }
     }
 }
@@ -245,25 +252,29 @@ struct Measured {
     vo_quality: MotionQuality,
 }
 
-/// Reconstructs `recording`. `progress` is called with the number of frames
+/// Reconstructs the frames of `store` (a recording, or footage read
+/// directly). `progress` is called with the number of frames
 /// just finished, from any thread.
 pub fn reconstruct(
-    recording: &Recording,
+    store: &dyn FrameStore,
     params: &ReconstructParams,
     corrections: &Corrections,
     progress: &(dyn Fn(u64) + Sync),
 ) -> Result<Reconstruction, ReconstructError> {
     params.detection.validate()?;
     params.vo.validate()?;
-    let path = recording.path();
-    let frames = recording.frame_count();
+    let path = store.path();
+    let frames = store.frame_count();
     if frames == 0 {
         return Err(ReconstructError::NoFrames {
             path: path.to_path_buf(),
         });
     }
-    let calibration = recording.calibration();
+    let calibration = store.calibration();
     let camera_model = calibration.camera();
+    // Later passes read the pixels from memory when they fit the budget.
+    let frame_bytes = u64::from(calibration.width_px) * u64::from(calibration.height_px);
+    let keep = (frames as u64).saturating_mul(frame_bytes) <= params.memory_budget_mb.saturating_mul(1 << 20);
     let threads = match params.threads {
         0 => rayon::current_num_threads(),
         n => n,
@@ -276,13 +287,15 @@ pub fn reconstruct(
             name: "threads",
             message: e.to_string(),
         })?;
-    let measured: Vec<Vec<Measured>> = pool.install(|| {
+    type Segment = (Vec<Measured>, Vec<Arc<Vec<u8>>>);
+    let measured: Vec<Segment> = pool.install(|| {
         segments
             .par_iter()
-            .map(|&(first, last)| measure_segment(recording, params, first, last, progress))
+            .map(|&(first, last)| measure_segment(store, params, first, last, keep, progress))
             .collect::<Result<_, _>>()
     })?;
-    let measured = stitch(measured);
+    let (measured, kept) = stitch(measured);
+    let kept = keep.then_some(kept);
 
     let frame_indices: Vec<u64> = measured.iter().map(|m| m.frame).collect();
     corrections.check(&frame_indices, camera_model.width_px, camera_model.height_px)?;
@@ -343,7 +356,8 @@ pub fn reconstruct(
         .collect();
     let located = locate(
         &LocateInput {
-            recording,
+            store,
+            kept: kept.as_deref(),
             camera: &camera_model,
             poses: &poses,
             times_s: &times,
@@ -405,7 +419,8 @@ pub fn reconstruct(
     if params.refine.enabled {
         let refined = pool.install(|| {
             refine_all(
-                recording,
+                store,
+                kept.as_deref(),
                 &results,
                 located.length_px,
                 located.polarity,
@@ -501,17 +516,19 @@ fn segments(frames: usize, threads: usize) -> Vec<(usize, usize)> {
 
 /// Runs visual odometry and detection over frames `first..=last`.
 fn measure_segment(
-    recording: &Recording,
+    store: &dyn FrameStore,
     params: &ReconstructParams,
     first: usize,
     last: usize,
+    keep: bool,
     progress: &(dyn Fn(u64) + Sync),
-) -> Result<Vec<Measured>, ReconstructError> {
-    let calibration = recording.calibration();
+) -> Result<(Vec<Measured>, Vec<Arc<Vec<u8>>>), ReconstructError> {
+    let calibration = store.calibration();
     let (width, height) = (calibration.width_px, calibration.height_px);
     let mut vo = VisualOdometry::new(params.vo.clone(), width, height)?;
-    let mut reader = recording.reader()?;
+    let mut reader = store.reader()?;
     let mut out = Vec::with_capacity(last - first + 1);
+    let mut kept = Vec::with_capacity(if keep { last - first + 1 } else { 0 });
     // The walker is not known yet; where the real-time tracker saw it, its
     // pixels are kept out of the floor's features. Elsewhere RANSAC
     // rejects it: it is a few features among hundreds.
@@ -521,7 +538,7 @@ fn measure_segment(
         let frame = &recorded.frame;
         if (frame.width_px, frame.height_px) != (width, height) {
             return Err(ReconstructError::FrameSize {
-                path: recording.path().to_path_buf(),
+                path: store.path().to_path_buf(),
                 position,
                 width_px: frame.width_px,
                 height_px: frame.height_px,
@@ -531,7 +548,7 @@ fn measure_segment(
         }
         let view =
             GrayView::new(width, height, &frame.pixels).ok_or_else(|| ReconstructError::FrameSize {
-                path: recording.path().to_path_buf(),
+                path: store.path().to_path_buf(),
                 position,
                 width_px: width,
                 height_px: height,
@@ -557,16 +574,24 @@ fn measure_segment(
             vo_ok: step.is_ok(),
             vo_quality: step.quality,
         });
+        if keep {
+            kept.push(Arc::new(recorded.frame.pixels));
+        }
         progress(if position == first && first > 0 { 0 } else { 1 });
     }
-    Ok(out)
+    Ok((out, kept))
 }
 
 /// Chains the segments' visual poses through their shared frames and drops
-/// the duplicates.
-fn stitch(segments: Vec<Vec<Measured>>) -> Vec<Measured> {
+/// the duplicates (of the kept pixels too).
+fn stitch(segments: Vec<(Vec<Measured>, Vec<Arc<Vec<u8>>>)>) -> (Vec<Measured>, Vec<Arc<Vec<u8>>>) {
     let mut all: Vec<Measured> = Vec::new();
-    for mut segment in segments {
+    let mut all_kept: Vec<Arc<Vec<u8>>> = Vec::new();
+    for (mut segment, mut kept) in segments {
+        if !all.is_empty() && !kept.is_empty() {
+            kept.remove(0);
+        }
+        all_kept.extend(kept);
         if let Some(shared) = all.last() {
             let link = shared.vo_pose_px;
             for m in &mut segment {
@@ -578,7 +603,7 @@ fn stitch(segments: Vec<Vec<Measured>>) -> Vec<Measured> {
         }
         all.extend(segment);
     }
-    all
+    (all, all_kept)
 }
 
 /// The walker on the ground from its pixels and the camera poses (relative
@@ -776,11 +801,11 @@ fn pixel_error(results: &[FrameResult], quantile: f64) -> Option<f64> {
     Some(errors[((errors.len() - 1) as f64 * quantile).round() as usize])
 }
 
-/// Frames of a recording read forward once, kept while they may serve as
-/// another frame's background.
+/// Frames read forward once, kept while they may serve as another frame's
+/// background.
 struct FrameWindow<'r> {
-    reader: recording::FrameReader<'r>,
-    frames: std::collections::VecDeque<(usize, Vec<u8>)>,
+    reader: Pixels<'r>,
+    frames: std::collections::VecDeque<(usize, Arc<Vec<u8>>)>,
 }
 
 impl FrameWindow<'_> {
@@ -791,7 +816,7 @@ impl FrameWindow<'_> {
         }
         let next = self.frames.back().map_or(first, |(p, _)| p + 1);
         for p in next..=last {
-            self.frames.push_back((p, self.reader.frame(p)?.frame.pixels));
+            self.frames.push_back((p, self.reader.get(p)?));
         }
         Ok(())
     }
@@ -840,7 +865,8 @@ fn clear_neighbours(
 /// Returns the refined pixels by frame position.
 #[allow(clippy::too_many_arguments)]
 fn refine_all(
-    recording: &Recording,
+    store: &dyn FrameStore,
+    kept: Option<&[Arc<Vec<u8>>]>,
     results: &[FrameResult],
     length_px: f64,
     polarity: Polarity,
@@ -867,7 +893,7 @@ fn refine_all(
         .par_iter()
         .map(|&(first, end)| -> Result<Vec<(usize, Vec2)>, ReconstructError> {
             let mut window = FrameWindow {
-                reader: recording.reader()?,
+                reader: Pixels::new(store, kept)?,
                 frames: Default::default(),
             };
             let mut refiner = Refiner::default();

@@ -133,13 +133,30 @@ impl Refiner {
                 .iter()
                 .map(|n| pose_to_pixel_motion(camera, &n.pose.between(&current.pose))),
         );
+        // As affine maps, so a pixel costs multiply-adds, not trigonometry.
+        let affine: Vec<[f64; 6]> = self
+            .motions
+            .iter()
+            .map(|m| {
+                let (sin, cos) = m.angle_rad.sin_cos();
+                [
+                    m.scale * cos,
+                    -m.scale * sin,
+                    m.scale * sin,
+                    m.scale * cos,
+                    m.tx,
+                    m.ty,
+                ]
+            })
+            .collect();
         for j in 0..side {
             for i in 0..side {
                 let (u, v) = (u0 + i, v0 + j);
-                let q = Vec2::new(u as f64, v as f64);
+                let (x, y) = (u as f64, v as f64);
                 let mut sum = 0.0;
-                for (n, motion) in neighbours.iter().zip(&self.motions) {
-                    match bilinear(n.pixels, width, height, motion.apply(q)) {
+                for (n, a) in neighbours.iter().zip(&affine) {
+                    let p = Vec2::new(a[0] * x + a[1] * y + a[4], a[2] * x + a[3] * y + a[5]);
+                    match bilinear(n.pixels, width, height, p) {
                         Some(value) => sum += value,
                         None => {
                             self.valid[j * side + i] = false;
@@ -279,7 +296,8 @@ fn bilinear(pixels: &[u8], width: usize, height: usize, p: Vec2) -> Option<f64> 
     if !(p.x >= 0.0 && p.y >= 0.0 && p.x <= (width - 1) as f64 && p.y <= (height - 1) as f64) {
         return None;
     }
-    let (x0, y0) = (p.x.floor() as usize, p.y.floor() as usize);
+    // Non-negative here, so truncation is the floor.
+    let (x0, y0) = (p.x as usize, p.y as usize);
     let (x1, y1) = ((x0 + 1).min(width - 1), (y0 + 1).min(height - 1));
     let (fx, fy) = (p.x - x0 as f64, p.y - y0 as f64);
     let at = |x: usize, y: usize| f64::from(pixels[y * width + x]);
