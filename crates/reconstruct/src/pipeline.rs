@@ -287,7 +287,6 @@ pub fn reconstruct(
             name: "threads",
             message: e.to_string(),
         })?;
-    type Segment = (Vec<Measured>, Vec<Arc<Vec<u8>>>);
     let measured: Vec<Segment> = pool.install(|| {
         segments
             .par_iter()
@@ -514,7 +513,10 @@ fn segments(frames: usize, threads: usize) -> Vec<(usize, usize)> {
         .collect()
 }
 
-/// Runs visual odometry and detection over frames `first..=last`.
+/// A segment's measurements, and its frames' pixels when they are kept.
+type Segment = (Vec<Measured>, Vec<Arc<Vec<u8>>>);
+
+/// Runs visual odometry over frames `first..=last`.
 fn measure_segment(
     store: &dyn FrameStore,
     params: &ReconstructParams,
@@ -522,7 +524,7 @@ fn measure_segment(
     last: usize,
     keep: bool,
     progress: &(dyn Fn(u64) + Sync),
-) -> Result<(Vec<Measured>, Vec<Arc<Vec<u8>>>), ReconstructError> {
+) -> Result<Segment, ReconstructError> {
     let calibration = store.calibration();
     let (width, height) = (calibration.width_px, calibration.height_px);
     let mut vo = VisualOdometry::new(params.vo.clone(), width, height)?;
@@ -584,7 +586,7 @@ fn measure_segment(
 
 /// Chains the segments' visual poses through their shared frames and drops
 /// the duplicates (of the kept pixels too).
-fn stitch(segments: Vec<(Vec<Measured>, Vec<Arc<Vec<u8>>>)>) -> (Vec<Measured>, Vec<Arc<Vec<u8>>>) {
+fn stitch(segments: Vec<Segment>) -> Segment {
     let mut all: Vec<Measured> = Vec::new();
     let mut all_kept: Vec<Arc<Vec<u8>>> = Vec::new();
     for (mut segment, mut kept) in segments {
