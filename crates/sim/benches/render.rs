@@ -5,8 +5,11 @@
 //!   camera at a new pose every frame, too slowly for blur (every pixel
 //!   resampled), for each floor; camera moving at 0.1 and 0.3 m/s (motion
 //!   blur: 2 and 4 passes, new texture blocks as the view slides).
+//! - `render_frame_effect`: the camera at rest with one effect of real
+//!   footage (JPEG at quality 75, defocus, ground shadows, gain drift).
 //! - `simulator_frame`: a whole simulated frame through the `FrameSource`
-//!   trait: physics, walker, rendering, queueing.
+//!   trait: physics, walker, rendering, queueing (also for the photograph
+//!   presets, with all their effects).
 //! - `texture_block`: generating one 64 x 64 block of floor texture.
 
 use divan::counter::ItemsCount;
@@ -127,7 +130,39 @@ fn render_frame_moving_concrete(bencher: Bencher, speed_m_s: f64) {
     });
 }
 
-#[divan::bench(args = ["atta", "lcd"])]
+/// One camera effect at a time, camera at rest on concrete (the floor
+/// image reused: what the effect adds to the cheapest frame).
+#[divan::bench(args = ["none", "jpeg-75", "defocus-1px", "shadows", "gain-drift"])]
+fn render_frame_effect(bencher: Bencher, effect: &str) {
+    let mut params = SensorParams::default();
+    match effect {
+        "jpeg-75" => params.jpeg_quality = 75,
+        "defocus-1px" => params.defocus_sigma_px = 1.0,
+        "shadows" => params.shadow_strength = 0.3,
+        "gain-drift" => params.gain_drift_amplitude = 0.05,
+        _ => {}
+    }
+    let mut r = rig(PatternKind::Concrete);
+    r.renderer = Renderer::new(CameraModel::default(), &params, 7);
+    let pose = Pose2::new(5.0, 5.0, 0.3);
+    let walker = Pose2::new(5.0, 5.0, 1.0);
+    let mut index = 0;
+    bencher.counter(ItemsCount::new(1usize)).bench_local(|| {
+        index += 1;
+        r.renderer
+            .render(
+                &mut r.cache,
+                &r.body,
+                &walker,
+                &Exposure::still(pose, index),
+                &mut r.pixels,
+            )
+            .expect("render");
+        black_box(&r.pixels);
+    });
+}
+
+#[divan::bench(args = ["atta", "lcd", "atta-photo", "atta-ir"])]
 fn simulator_frame(bencher: Bencher, scenario: &str) {
     let mut scenario = sim::Scenario::preset(scenario).expect("preset");
     // Long enough that the benchmark never runs out of frames.

@@ -354,6 +354,14 @@ mod tests {
         .unwrap();
         assert_eq!(s.body.sprite, dir.join("ant.png"));
         assert_eq!(s.body.sprite_length_mm, 12.0);
+        let s = load_in(
+            &dir,
+            "[walker]\nsprite = \"ant.png\"\nsprite_centre_px = [3, 3.5]\n",
+        )
+        .unwrap();
+        assert_eq!(s.body.sprite_centre_px, vec![3.0, 3.5]);
+        let (line, field, _) = error_in(&dir, "[walker]\nsprite = \"ant.png\"\nsprite_centre_px = [3]\n");
+        assert_eq!((line, field.as_str()), (3, "walker.sprite_centre_px"));
         assert_eq!(s.body.length_m, Scenario::atta().body.length_m);
         let (line, field, message) = error_in(&dir, "[walker]\nsprite = \"ghost.png\"\n");
         assert_eq!((line, field.as_str()), (2, "walker.sprite"));
