@@ -235,7 +235,7 @@ fn bad_start_pixels_and_detection_settings_are_refused_by_name() {
     write_footage(&dir, Some(40.0));
     let o = reconstruct(&dir, &["--start-pixel", "900,20"]);
     assert!(!o.status.success());
-    assert!(String::from_utf8_lossy(&o.stderr).contains("outside the 160x160 frame"));
+    assert!(String::from_utf8_lossy(&o.stderr).contains(&format!("outside the {SIDE}x{SIDE} frame")));
     let o = reconstruct(&dir, &["--start-pixel", "20,20", "--start-frame", "4000"]);
     assert!(String::from_utf8_lossy(&o.stderr).contains("start frame 4000 is not among"));
     let o = reconstruct(&dir, &["--start-pixel", "twenty"]);

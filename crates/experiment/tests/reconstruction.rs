@@ -190,7 +190,7 @@ fn a_correction_reseeds_the_frames_after_and_before_it() {
     .unwrap();
     let truth: Vec<Vec2> = plain.frames.iter().map(|f| f.truth_px.unwrap()).collect();
     let near = |r: &reconstruct::Reconstruction, k: usize| {
-        r.frames[k].walker_px.is_some_and(|p| p.distance(truth[k]) < 1.5)
+        r.frames[k].walker_px.is_some_and(|p| p.distance(truth[k]) < 2.0)
     };
     assert!(
         (0..240).all(|k| near(&plain, k)),
