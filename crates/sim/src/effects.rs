@@ -70,27 +70,34 @@ impl GaussianKernel {
     }
 
     /// Blurs `src` (`width x height`, row-major) into `dst`, using `tmp`
-    /// for the horizontal pass; all three are `width * height` long.
+    /// for the horizontal pass; all three are `width * height` long. Each
+    /// pass accumulates tap by tap over whole rows (edge-padded), which
+    /// vectorises.
     pub fn blur(&self, src: &[u16], tmp: &mut [u16], dst: &mut [u16], width: usize, height: usize) {
-        let r = self.radius as i64;
-        let (w, h) = (width as i64, height as i64);
+        let r = self.radius;
+        let mut padded = vec![0u16; width + 2 * r];
+        let mut acc = vec![0u32; width];
         for v in 0..height {
             let row = &src[v * width..(v + 1) * width];
-            let out = &mut tmp[v * width..(v + 1) * width];
-            for (u, o) in out.iter_mut().enumerate() {
-                let mut sum = 32_768u32;
-                for (k, &tap) in self.taps.iter().enumerate() {
-                    let x = (u as i64 + k as i64 - r).clamp(0, w - 1) as usize;
-                    sum += tap * u32::from(row[x]);
+            padded[r..r + width].copy_from_slice(row);
+            let (first, last) = (row[0], row[width - 1]);
+            padded[..r].fill(first);
+            padded[r + width..].fill(last);
+            acc.fill(32_768);
+            for (k, &tap) in self.taps.iter().enumerate() {
+                for (a, &p) in acc.iter_mut().zip(&padded[k..k + width]) {
+                    *a += tap * u32::from(p);
                 }
-                *o = (sum >> 16) as u16;
+            }
+            for (o, a) in tmp[v * width..(v + 1) * width].iter_mut().zip(&acc) {
+                *o = (a >> 16) as u16;
             }
         }
-        let mut acc = vec![0u32; width];
+        let h = height as i64;
         for v in 0..height {
             acc.fill(32_768);
             for (k, &tap) in self.taps.iter().enumerate() {
-                let y = (v as i64 + k as i64 - r).clamp(0, h - 1) as usize;
+                let y = (v as i64 + k as i64 - r as i64).clamp(0, h - 1) as usize;
                 let row = &tmp[y * width..(y + 1) * width];
                 for (a, &p) in acc.iter_mut().zip(row) {
                     *a += tap * u32::from(p);
