@@ -29,6 +29,11 @@
 //!    that looks like a walker is not confirmed by its looks). When the
 //!    gate outgrows a third of the frame the walker is searched for in the
 //!    whole aligned difference and re-acquired, doubtful for that frame.
+//!    A candidate further from the prediction than half a body length plus
+//!    what a walker covers at a usual pace (4 cm/s) since the last trusted
+//!    frame starts a new track: doubtful until three motion detections in
+//!    a row continue it (a blob of noise or floor that wins one frame's gate
+//!    does not become the walker).
 //! 4. **The appearance model** learned from the run: the median area and
 //!    contrast of the motion detections; a detection whose area is off by
 //!    more than `max_area_ratio` is doubtful.
@@ -182,7 +187,17 @@ struct Track {
     /// anchor or held by its looks): what the threshold detector then
     /// finds where it stood is the walker, paused.
     confirmed: bool,
+    /// Motion detections in a row that continued the track.
+    streak: u32,
 }
+
+/// A track that jumps is trusted again after this many motion detections
+/// in a row that continue it.
+const CONFIRM_FRAMES: u32 = 3;
+
+/// A walker's usual pace, for what continues a track, m/s (Atta: 1.7 cm/s,
+/// an isopod 2.9 cm/s); the gate allows `gate_speed_m_s`.
+const USUAL_SPEED_M_S: f64 = 0.04;
 
 impl Track {
     fn at(locator: &Locator<'_>, anchor: Anchor) -> Self {
@@ -193,6 +208,7 @@ impl Track {
                 .pixel_to_ground(&locator.input.poses[anchor.position], anchor.pixel),
             time_s: locator.input.times_s[anchor.position],
             confirmed: false,
+            streak: CONFIRM_FRAMES,
         }
     }
 }
@@ -545,18 +561,30 @@ impl<'a> Locator<'a> {
             if area_ok {
                 self.appearance.learn(c.area_px, c.strength * sigma);
             }
+            // Where a walker at a usual pace could be by now: nearer than
+            // this, the candidate continues the track; further, it starts
+            // a new one, trusted once it has held for `CONFIRM_FRAMES`.
+            let near_px = 0.5 * length_px + USUAL_SPEED_M_S * dt / camera.m_per_px;
+            let streak = if c.position_px.distance(predicted) <= near_px {
+                track.streak + 1
+            } else {
+                1
+            };
             let doubtful = if lost {
                 Some("re-acquired after the walker was lost")
             } else if !area_ok {
                 Some("its size does not match the walker's")
+            } else if streak < CONFIRM_FRAMES {
+                Some("found away from where the walker was, not yet confirmed")
             } else {
                 None
             };
-            if doubtful.is_none() || lost {
+            if area_ok || lost {
                 *track = Track {
                     ground_m: camera.pixel_to_ground(&self.input.poses[k], c.position_px),
                     time_s: self.input.times_s[k],
                     confirmed: doubtful.is_none(),
+                    streak,
                 };
             }
             return Ok(Some(Located {
