@@ -47,7 +47,6 @@
 //! reads about five frames a second of input twice.
 
 use std::collections::{HashMap, VecDeque};
-use std::rc::Rc;
 use std::sync::Arc;
 
 use crate::frames::{FrameStore, Pixels};
@@ -93,6 +92,8 @@ pub struct LocateInput<'a> {
     pub store: &'a dyn FrameStore,
     /// The frames' pixels, when the first pass kept them.
     pub kept: Option<&'a [Arc<Vec<u8>>]>,
+    /// Their level images at the working level, when it kept them.
+    pub kept_levels: Option<&'a [Arc<LevelImage>]>,
     pub camera: &'a CameraModel,
     /// Camera pose of each frame, relative to the first frame's.
     pub poses: &'a [Pose2],
@@ -347,7 +348,7 @@ impl<'a> Locator<'a> {
         self.store.full(k)?;
         let current = self.store.image(k, coarse)?;
         let positions = self.view_positions(k);
-        let images: Vec<Rc<LevelImage>> = positions
+        let images: Vec<Arc<LevelImage>> = positions
             .iter()
             .map(|&j| self.store.image(j, coarse))
             .collect::<Result<_, _>>()?;
@@ -708,10 +709,11 @@ struct FrameCache<'r> {
     height: usize,
     level: u32,
     capacity: usize,
-    levels: HashMap<usize, Rc<LevelImage>>,
+    levels: HashMap<usize, Arc<LevelImage>>,
     order: VecDeque<usize>,
+    kept_levels: Option<&'r [Arc<LevelImage>]>,
     /// The same one level coarser, for whole-frame searches.
-    coarse: HashMap<usize, Rc<LevelImage>>,
+    coarse: HashMap<usize, Arc<LevelImage>>,
     coarse_order: VecDeque<usize>,
     full: Option<(usize, Arc<Vec<u8>>)>,
 }
@@ -735,6 +737,7 @@ impl<'r> FrameCache<'r> {
             capacity,
             levels: HashMap::new(),
             order: VecDeque::new(),
+            kept_levels: input.kept_levels,
             coarse: HashMap::new(),
             coarse_order: VecDeque::new(),
             full: None,
@@ -755,14 +758,14 @@ impl<'r> FrameCache<'r> {
 
     /// Frame `k` at the working level, or one coarser (where the image
     /// stays at least 32 pixels on each side).
-    fn image(&mut self, k: usize, coarse: bool) -> Result<Rc<LevelImage>, ReconstructError> {
+    fn image(&mut self, k: usize, coarse: bool) -> Result<Arc<LevelImage>, ReconstructError> {
         if !coarse || (self.width.min(self.height) >> (self.level + 1)) < 32 {
             return self.level(k);
         }
         if let Some(image) = self.coarse.get(&k) {
             return Ok(image.clone());
         }
-        let image = Rc::new(self.level(k)?.halved());
+        let image = Arc::new(self.level(k)?.halved());
         if k % self.grid == 0 || k == self.last {
             if self.coarse_order.len() >= self.capacity {
                 if let Some(old) = self.coarse_order.pop_front() {
@@ -776,7 +779,10 @@ impl<'r> FrameCache<'r> {
     }
 
     /// Frame `k` reduced to the working level.
-    fn level(&mut self, k: usize) -> Result<Rc<LevelImage>, ReconstructError> {
+    fn level(&mut self, k: usize) -> Result<Arc<LevelImage>, ReconstructError> {
+        if let Some(image) = self.kept_levels.and_then(|levels| levels.get(k)) {
+            return Ok(image.clone());
+        }
         if let Some(image) = self.levels.get(&k) {
             return Ok(image.clone());
         }
@@ -784,7 +790,7 @@ impl<'r> FrameCache<'r> {
             Some((position, pixels)) if *position == k => pixels.clone(),
             _ => self.views.get(k)?,
         };
-        let image = Rc::new(LevelImage::from_frame(
+        let image = Arc::new(LevelImage::from_frame(
             &pixels,
             self.width,
             self.height,

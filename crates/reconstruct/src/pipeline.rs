@@ -30,7 +30,7 @@ use crate::frames::{FrameStore, Pixels};
 use crate::fusion::{fuse, FusedPose, FusionParams, VisualStep};
 use crate::locate::{locate, Anchor, LocateInput, Located};
 use crate::metrics::{camera_errors, path_length, walker_errors, CameraErrors, WalkerErrors};
-use crate::motion::Polarity;
+use crate::motion::{self, LevelImage, Polarity};
 use crate::refine::{RefineParams, Refiner, View};
 use crate::wheel_odometry::{camera_poses, RobotTrack};
 use crate::ReconstructError;
@@ -273,7 +273,16 @@ pub fn reconstruct(
     let calibration = store.calibration();
     let camera_model = calibration.camera();
     // Later passes read the pixels from memory when they fit the budget.
-    let frame_bytes = u64::from(calibration.width_px) * u64::from(calibration.height_px);
+    // The working level of `locate`, whose level images the first pass makes
+    // in parallel when it keeps the frames.
+    let level = motion::working_level(
+        params.detection.length_px(calibration.m_per_px),
+        calibration.width_px,
+        calibration.height_px,
+    );
+    let level_bytes =
+        4 * u64::from(calibration.width_px >> level) * u64::from(calibration.height_px >> level);
+    let frame_bytes = u64::from(calibration.width_px) * u64::from(calibration.height_px) + level_bytes;
     let keep = (frames as u64).saturating_mul(frame_bytes) <= params.memory_budget_mb.saturating_mul(1 << 20);
     let threads = match params.threads {
         0 => rayon::current_num_threads(),
@@ -290,7 +299,9 @@ pub fn reconstruct(
     let measured: Vec<Segment> = pool.install(|| {
         segments
             .par_iter()
-            .map(|&(first, last)| measure_segment(store, params, first, last, keep, progress))
+            .map(|&(first, last)| {
+                measure_segment(store, params, first, last, keep.then_some(level), progress)
+            })
             .collect::<Result<_, _>>()
     })?;
     let (measured, kept) = stitch(measured);
@@ -356,7 +367,8 @@ pub fn reconstruct(
     let located = locate(
         &LocateInput {
             store,
-            kept: kept.as_deref(),
+            kept: kept.as_ref().map(|k| &k.pixels[..]),
+            kept_levels: kept.as_ref().map(|k| &k.levels[..]),
             camera: &camera_model,
             poses: &poses,
             times_s: &times,
@@ -419,7 +431,7 @@ pub fn reconstruct(
         let refined = pool.install(|| {
             refine_all(
                 store,
-                kept.as_deref(),
+                kept.as_ref().map(|k| &k.pixels[..]),
                 &results,
                 located.length_px,
                 located.polarity,
@@ -513,8 +525,16 @@ fn segments(frames: usize, threads: usize) -> Vec<(usize, usize)> {
         .collect()
 }
 
-/// A segment's measurements, and its frames' pixels when they are kept.
-type Segment = (Vec<Measured>, Vec<Arc<Vec<u8>>>);
+/// What the first pass keeps of each frame for the later ones, within
+/// `memory_budget_mb`: its pixels and its level image for `locate`.
+#[derive(Default)]
+struct Kept {
+    pixels: Vec<Arc<Vec<u8>>>,
+    levels: Vec<Arc<LevelImage>>,
+}
+
+/// A segment's measurements, and what it kept.
+type Segment = (Vec<Measured>, Kept);
 
 /// Runs visual odometry over frames `first..=last`.
 fn measure_segment(
@@ -522,7 +542,7 @@ fn measure_segment(
     params: &ReconstructParams,
     first: usize,
     last: usize,
-    keep: bool,
+    keep_at_level: Option<u32>,
     progress: &(dyn Fn(u64) + Sync),
 ) -> Result<Segment, ReconstructError> {
     let calibration = store.calibration();
@@ -530,7 +550,7 @@ fn measure_segment(
     let mut vo = VisualOdometry::new(params.vo.clone(), width, height)?;
     let mut reader = store.reader()?;
     let mut out = Vec::with_capacity(last - first + 1);
-    let mut kept = Vec::with_capacity(if keep { last - first + 1 } else { 0 });
+    let mut kept = Kept::default();
     // The walker is not known yet; where the real-time tracker saw it, its
     // pixels are kept out of the floor's features. Elsewhere RANSAC
     // rejects it: it is a few features among hundreds.
@@ -576,8 +596,14 @@ fn measure_segment(
             vo_ok: step.is_ok(),
             vo_quality: step.quality,
         });
-        if keep {
-            kept.push(Arc::new(recorded.frame.pixels));
+        if let Some(level) = keep_at_level {
+            kept.levels.push(Arc::new(LevelImage::from_frame(
+                &recorded.frame.pixels,
+                width as usize,
+                height as usize,
+                level,
+            )));
+            kept.pixels.push(Arc::new(recorded.frame.pixels));
         }
         progress(if position == first && first > 0 { 0 } else { 1 });
     }
@@ -588,12 +614,14 @@ fn measure_segment(
 /// the duplicates (of the kept pixels too).
 fn stitch(segments: Vec<Segment>) -> Segment {
     let mut all: Vec<Measured> = Vec::new();
-    let mut all_kept: Vec<Arc<Vec<u8>>> = Vec::new();
+    let mut all_kept = Kept::default();
     for (mut segment, mut kept) in segments {
-        if !all.is_empty() && !kept.is_empty() {
-            kept.remove(0);
+        if !all.is_empty() && !kept.pixels.is_empty() {
+            kept.pixels.remove(0);
+            kept.levels.remove(0);
         }
-        all_kept.extend(kept);
+        all_kept.pixels.extend(kept.pixels);
+        all_kept.levels.extend(kept.levels);
         if let Some(shared) = all.last() {
             let link = shared.vo_pose_px;
             for m in &mut segment {
