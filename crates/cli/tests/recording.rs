@@ -227,7 +227,8 @@ fn footage_in_a_folder_of_images_is_reconstructed_by_visual_odometry() {
     assert_eq!(summary["frames"], 60);
     assert_eq!(summary["detected_frames"], 60);
     assert_eq!(summary["mvo_failed_frames"], 0);
-    assert!(out.join("footage.mcap").exists());
+    // A folder is read where it is, not copied into a recording.
+    assert!(!out.join("footage.mcap").exists());
     // The walker's net displacement against truth.csv's (the first frame's
     // axes are the arena's here: the open-loop robot starts at heading 0).
     let truth = std::fs::read_to_string(frames.join("truth.csv")).unwrap();
