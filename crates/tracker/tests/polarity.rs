@@ -4,10 +4,16 @@
 
 use tracker::{Polarity, RobotSetup, Tracker, TrackerParams};
 
-/// Runs the closed loop for `duration_s` of `preset` (seed 3) and returns
-/// the frames without a detection, those detected more than 5 px from the
-/// truth, and the polarity the tracker settled on.
-fn closed_loop(preset: &str, duration_s: f64, polarity: Polarity) -> (u64, u64, Option<bool>) {
+/// Runs the closed loop for `duration_s` of `preset` (seed 3), starting
+/// from the frame's centre or by frame differencing, and returns the frames
+/// without a detection, those detected more than 5 px from the truth, and
+/// the polarity the tracker settled on.
+fn closed_loop(
+    preset: &str,
+    duration_s: f64,
+    polarity: Polarity,
+    from_centre: bool,
+) -> (u64, u64, Option<bool>) {
     let mut scenario = sim::Scenario::preset(preset).expect("preset");
     scenario.seed = 3;
     scenario.duration_s = duration_s;
@@ -27,7 +33,9 @@ fn closed_loop(preset: &str, duration_s: f64, polarity: Polarity) -> (u64, u64, 
         ..TrackerParams::default()
     };
     let mut t = Tracker::new(&params, setup).expect("tracker");
-    t.set_start_pixel(t.zones().centre());
+    if from_centre {
+        t.set_start_pixel(t.zones().centre());
+    }
     let (mut missing, mut wrong) = (0, 0);
     tracker::run(&mut world, &mut t, |o, w| {
         let truth = w.last_truth().expect("truth");
@@ -44,17 +52,30 @@ fn closed_loop(preset: &str, duration_s: f64, polarity: Polarity) -> (u64, u64, 
 
 #[test]
 fn the_bright_infrared_walker_is_found_and_followed() {
-    let (missing, wrong, bright) = closed_loop("atta-ir", 12.0, Polarity::Auto);
+    let (missing, wrong, bright) = closed_loop("atta-ir", 12.0, Polarity::Auto, true);
     assert_eq!(bright, Some(true));
     assert_eq!((missing, wrong), (0, 0));
     // Told to look for a dark walker, the tracker cannot see it.
-    let (missing, _, _) = closed_loop("atta-ir", 4.0, Polarity::Dark);
+    let (missing, _, _) = closed_loop("atta-ir", 4.0, Polarity::Dark, true);
     assert!(missing > 60, "{missing} frames without a detection");
 }
 
 #[test]
 fn the_photographed_ant_on_bricks_is_followed() {
-    let (missing, wrong, bright) = closed_loop("atta-photo", 12.0, Polarity::Auto);
+    let (missing, wrong, bright) = closed_loop("atta-photo", 12.0, Polarity::Auto, true);
     assert_eq!(bright, Some(false));
     assert_eq!((missing, wrong), (0, 0));
+}
+
+#[test]
+fn the_bright_walker_is_acquired_by_what_moves() {
+    // No starting pixel: frame differencing on the frame and on its
+    // negative; the walker moves within the first frames.
+    let (missing, wrong, bright) = closed_loop("atta-ir", 6.0, Polarity::Auto, false);
+    assert_eq!(bright, Some(true));
+    assert!(
+        missing < 30,
+        "{missing} frames before and after acquisition without the walker"
+    );
+    assert_eq!(wrong, 0);
 }
