@@ -21,8 +21,9 @@ use std::path::Path;
 
 use crate::SimError;
 
-/// The largest picture accepted, pixels (64 Mpx: 256 MiB of grey levels).
-pub const MAX_PIXELS: usize = 1 << 26;
+/// The largest picture accepted, pixels (32 Mpx: a 6000 x 4000 photograph
+/// fits; 128 MiB of grey levels).
+pub const MAX_PIXELS: usize = 1 << 25;
 
 /// The prefix of a built-in picture's path.
 pub const BUILTIN_PREFIX: &str = "builtin:";

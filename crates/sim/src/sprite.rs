@@ -49,6 +49,11 @@ use crate::validate::{finite, non_negative, positive};
 use crate::SimError;
 use geometry::{CameraModel, Pose2, Vec2};
 
+/// The largest distance from the reference point a sprite may reach, camera
+/// pixels (a walker half as wide as the frame; the prefiltered grid is then
+/// about 2000 x 2000 nodes).
+const MAX_REACH_CAMERA_PX: f64 = 256.0;
+
 /// A sprite ready to draw: prefiltered coverage and level on a body-frame grid.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SpriteBody {
@@ -246,10 +251,22 @@ impl SpriteBody {
             }
         }
         let reach_m = (reach_px + 1.0) * sprite_m_per_px;
+        if reach_m / m_per_px > MAX_REACH_CAMERA_PX {
+            return Err(SimError::invalid(
+                "body.sprite_length_mm",
+                format!(
+                    "the sprite would be {:.0} camera pixels across; at most {:.0} are drawn",
+                    2.0 * reach_m / m_per_px,
+                    2.0 * MAX_REACH_CAMERA_PX
+                ),
+            ));
+        }
 
         // Average a picture much finer than the camera down to ~1/8 of a
         // camera pixel, then supersample each node's one-pixel box.
-        let shrink = ((m_per_px / 8.0 / sprite_m_per_px).floor() as usize).max(1);
+        let shrink = ((m_per_px / 8.0 / sprite_m_per_px).floor() as usize)
+            .min(layers.width.min(layers.height))
+            .max(1);
         let (layers, centre, picture_m) = if shrink >= 2 {
             // Pixel (i, j) of the shrunk picture averages pixels k i .. k i + k - 1.
             let offset = 0.5 * (shrink as f64 - 1.0);
@@ -582,9 +599,18 @@ mod tests {
             field(SpriteBody::new(&empty, &p, 0.000_634).unwrap_err()),
             "body.sprite"
         );
+        // A sprite far smaller than a camera pixel still draws (faintly), without panicking.
+        let speck = SpriteBody::new(
+            &ellipse_sprite(20, 20, (10.0, 10.0), (6.0, 3.0), 0.0),
+            &params(0.001, 1.0e6, 0.0),
+            0.000_634,
+        )
+        .unwrap();
+        assert!(speck.sample(Vec2::ZERO).0.is_finite());
         let picture = ellipse_sprite(20, 20, (10.0, 10.0), (6.0, 3.0), 0.0);
         for (bad, key) in [
             (params(0.0, 0.0, 0.0), "body.sprite_length_mm"),
+            (params(1.0e6, 0.0, 0.0), "body.sprite_length_mm"),
             (params(10.0, -1.0, 0.0), "body.sprite_body_px"),
             (params(10.0, 0.0, f64::NAN), "body.sprite_heading_deg"),
         ] {
