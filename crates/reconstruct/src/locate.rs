@@ -708,14 +708,44 @@ struct FrameCache<'r> {
     width: usize,
     height: usize,
     level: u32,
-    capacity: usize,
-    levels: HashMap<usize, Arc<LevelImage>>,
-    order: VecDeque<usize>,
+    levels: Fifo,
     kept_levels: Option<&'r [Arc<LevelImage>]>,
     /// The same one level coarser, for whole-frame searches.
-    coarse: HashMap<usize, Arc<LevelImage>>,
-    coarse_order: VecDeque<usize>,
+    coarse: Fifo,
     full: Option<(usize, Arc<Vec<u8>>)>,
+}
+
+/// Level images by frame position, the oldest forgotten past `capacity`
+/// (the views enter in the order the frames are visited, forwards or
+/// backwards, so the oldest is the one furthest behind).
+struct Fifo {
+    capacity: usize,
+    images: HashMap<usize, Arc<LevelImage>>,
+    order: VecDeque<usize>,
+}
+
+impl Fifo {
+    fn new(capacity: usize) -> Self {
+        Self {
+            capacity,
+            images: HashMap::new(),
+            order: VecDeque::new(),
+        }
+    }
+
+    fn get(&self, k: usize) -> Option<Arc<LevelImage>> {
+        self.images.get(&k).cloned()
+    }
+
+    fn insert(&mut self, k: usize, image: Arc<LevelImage>) {
+        if self.order.len() >= self.capacity {
+            if let Some(old) = self.order.pop_front() {
+                self.images.remove(&old);
+            }
+        }
+        self.order.push_back(k);
+        self.images.insert(k, image);
+    }
 }
 
 impl<'r> FrameCache<'r> {
@@ -734,14 +764,16 @@ impl<'r> FrameCache<'r> {
             width: calibration.width_px as usize,
             height: calibration.height_px as usize,
             level,
-            capacity,
-            levels: HashMap::new(),
-            order: VecDeque::new(),
+            levels: Fifo::new(capacity),
             kept_levels: input.kept_levels,
-            coarse: HashMap::new(),
-            coarse_order: VecDeque::new(),
+            coarse: Fifo::new(capacity),
             full: None,
         })
+    }
+
+    /// Whether frame `k` can serve as a view, and so is worth keeping.
+    fn is_view(&self, k: usize) -> bool {
+        k % self.grid == 0 || k == self.last
     }
 
     /// The pixels of frame `k` (the frame being located).
@@ -762,17 +794,11 @@ impl<'r> FrameCache<'r> {
         if !coarse || (self.width.min(self.height) >> (self.level + 1)) < 32 {
             return self.level(k);
         }
-        if let Some(image) = self.coarse.get(&k) {
-            return Ok(image.clone());
+        if let Some(image) = self.coarse.get(k) {
+            return Ok(image);
         }
         let image = Arc::new(self.level(k)?.halved());
-        if k % self.grid == 0 || k == self.last {
-            if self.coarse_order.len() >= self.capacity {
-                if let Some(old) = self.coarse_order.pop_front() {
-                    self.coarse.remove(&old);
-                }
-            }
-            self.coarse_order.push_back(k);
+        if self.is_view(k) {
             self.coarse.insert(k, image.clone());
         }
         Ok(image)
@@ -783,8 +809,8 @@ impl<'r> FrameCache<'r> {
         if let Some(image) = self.kept_levels.and_then(|levels| levels.get(k)) {
             return Ok(image.clone());
         }
-        if let Some(image) = self.levels.get(&k) {
-            return Ok(image.clone());
+        if let Some(image) = self.levels.get(k) {
+            return Ok(image);
         }
         let pixels = match &self.full {
             Some((position, pixels)) if *position == k => pixels.clone(),
@@ -796,16 +822,9 @@ impl<'r> FrameCache<'r> {
             self.height,
             self.level,
         ));
-        if k % self.grid != 0 && k != self.last {
-            return Ok(image);
+        if self.is_view(k) {
+            self.levels.insert(k, image.clone());
         }
-        if self.order.len() >= self.capacity {
-            if let Some(old) = self.order.pop_front() {
-                self.levels.remove(&old);
-            }
-        }
-        self.order.push_back(k);
-        self.levels.insert(k, image.clone());
         Ok(image)
     }
 }

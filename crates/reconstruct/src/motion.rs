@@ -324,31 +324,24 @@ impl MotionMapper {
         if views.len() < params.min_views {
             return None;
         }
-        // The views' motions at level scale: q_j = to_level(S(from_level(q))),
-        // which for a similarity is again a similarity in level coordinates.
-        let level_motions: Vec<Similarity2> = views
-            .iter()
-            .map(|view| {
-                let s = current.scale();
-                let half = 0.5 * (s - 1.0);
-                // from_level: p0 = s q + half; to_level: q' = (p0 - half) / s.
-                let m = view.motion;
-                let origin = m.apply(Vec2::new(half, half));
-                Similarity2::new(m.scale, m.angle_rad, (origin.x - half) / s, (origin.y - half) / s)
-            })
-            .collect();
-        // Each view's motion as an affine map `q' = A q + t`, in f32, so the
-        // per-pixel cost is a few multiply-adds (no trigonometry).
+        // Each view's motion at level scale, q_j = to_level(S(from_level(q))),
+        // which for a similarity is again a similarity, as an affine map
+        // `q' = A q + t` in f32: a pixel costs a few multiply-adds, no
+        // trigonometry. from_level: p0 = s q + half; to_level: q' = (p0 - half) / s.
+        let s = current.scale();
+        let half = 0.5 * (s - 1.0);
         self.affine.clear();
-        self.affine.extend(level_motions.iter().map(|m| {
+        self.affine.extend(views.iter().map(|view| {
+            let m = view.motion;
+            let origin = m.apply(Vec2::new(half, half));
             let (sin, cos) = m.angle_rad.sin_cos();
             [
                 (m.scale * cos) as f32,
                 (-m.scale * sin) as f32,
                 (m.scale * sin) as f32,
                 (m.scale * cos) as f32,
-                m.tx as f32,
-                m.ty as f32,
+                ((origin.x - half) / s) as f32,
+                ((origin.y - half) / s) as f32,
             ]
         }));
         let mut valid_count = 0usize;

@@ -91,6 +91,7 @@ pub struct Refiner {
     region: Vec<bool>,
     stack: Vec<usize>,
     motions: Vec<geometry::Similarity2>,
+    affine: Vec<[f64; 6]>,
 }
 
 /// A frame's pixels and its camera pose (relative to the first frame's).
@@ -134,27 +135,24 @@ impl Refiner {
                 .map(|n| pose_to_pixel_motion(camera, &n.pose.between(&current.pose))),
         );
         // As affine maps, so a pixel costs multiply-adds, not trigonometry.
-        let affine: Vec<[f64; 6]> = self
-            .motions
-            .iter()
-            .map(|m| {
-                let (sin, cos) = m.angle_rad.sin_cos();
-                [
-                    m.scale * cos,
-                    -m.scale * sin,
-                    m.scale * sin,
-                    m.scale * cos,
-                    m.tx,
-                    m.ty,
-                ]
-            })
-            .collect();
+        self.affine.clear();
+        self.affine.extend(self.motions.iter().map(|m| {
+            let (sin, cos) = m.angle_rad.sin_cos();
+            [
+                m.scale * cos,
+                -m.scale * sin,
+                m.scale * sin,
+                m.scale * cos,
+                m.tx,
+                m.ty,
+            ]
+        }));
         for j in 0..side {
             for i in 0..side {
                 let (u, v) = (u0 + i, v0 + j);
                 let (x, y) = (u as f64, v as f64);
                 let mut sum = 0.0;
-                for (n, a) in neighbours.iter().zip(&affine) {
+                for (n, a) in neighbours.iter().zip(&self.affine) {
                     let p = Vec2::new(a[0] * x + a[1] * y + a[4], a[2] * x + a[3] * y + a[5]);
                     match bilinear(n.pixels, width, height, p) {
                         Some(value) => sum += value,
