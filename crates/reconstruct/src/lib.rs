@@ -12,7 +12,8 @@
 //! - `pipeline`: the passes (parallel over segments of frames), composition
 //!   on the ground with the first position as origin (DESIGN.md §4), and
 //!   the judgement of doubtful frames.
-//! - `metrics`: errors against the simulator's truth; `output`: the files.
+//! - `metrics`: errors against the simulator's truth; `output`: the files;
+//!   `mosaic`: the frames pasted into one image of the floor.
 
 pub mod corrections;
 pub mod detect;
@@ -21,6 +22,7 @@ pub mod frames;
 pub mod fusion;
 pub mod locate;
 pub mod metrics;
+pub mod mosaic;
 pub mod motion;
 pub mod output;
 pub mod pipeline;
@@ -35,6 +37,6 @@ pub use fusion::{FusedPose, FusionParams, StepSource};
 pub use metrics::{CameraErrors, WalkerErrors};
 pub use motion::Polarity;
 pub use pipeline::{
-    reconstruct, reconstruct_file, walker_on_ground, CameraSource, FrameResult, ReconstructParams,
-    Reconstruction, Summary, WalkerFlag,
+    camera_pass, reconstruct, reconstruct_file, reconstruct_with, walker_on_ground, CameraPass, CameraSource,
+    FrameResult, ReconstructParams, Reconstruction, Summary, WalkerFlag,
 };

@@ -252,6 +252,36 @@ struct Measured {
     vo_quality: MotionQuality,
 }
 
+/// The camera's trajectories and what the frames carried, from the first
+/// pass: everything a reconstruction needs before the walker is looked
+/// for. Kept so that a re-run with new corrections (`review`) does not
+/// redo visual odometry, the expensive part.
+pub struct CameraPass {
+    measured: Vec<Measured>,
+    kept: Option<Kept>,
+    /// The `locate` level the kept level images are at.
+    level: u32,
+    ro: Option<Vec<Pose2>>,
+    mvo_poses: Vec<Pose2>,
+    fused: Vec<FusedPose>,
+    camera_model: CameraModel,
+}
+
+impl CameraPass {
+    pub fn frame_count(&self) -> usize {
+        self.measured.len()
+    }
+
+    /// The source's frame index of each position.
+    pub fn frame_indices(&self) -> Vec<u64> {
+        self.measured.iter().map(|m| m.frame).collect()
+    }
+
+    pub fn camera_model(&self) -> &CameraModel {
+        &self.camera_model
+    }
+}
+
 /// Reconstructs the frames of `store` (a recording, or footage read
 /// directly). `progress` is called with the number of frames
 /// just finished, from any thread.
@@ -261,6 +291,16 @@ pub fn reconstruct(
     corrections: &Corrections,
     progress: &(dyn Fn(u64) + Sync),
 ) -> Result<Reconstruction, ReconstructError> {
+    let pass = camera_pass(store, params, progress)?;
+    reconstruct_with(store, &pass, params, corrections, progress)
+}
+
+/// The first pass over `store`: visual odometry, wheel odometry, fusion.
+pub fn camera_pass(
+    store: &dyn FrameStore,
+    params: &ReconstructParams,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<CameraPass, ReconstructError> {
     params.detection.validate()?;
     params.vo.validate()?;
     let path = store.path();
@@ -307,9 +347,6 @@ pub fn reconstruct(
     let (measured, kept) = stitch(measured);
     let kept = keep.then_some(kept);
 
-    let frame_indices: Vec<u64> = measured.iter().map(|m| m.frame).collect();
-    corrections.check(&frame_indices, camera_model.width_px, camera_model.height_px)?;
-
     let times: Vec<f64> = measured.iter().map(|m| m.mid_time_s).collect();
     let readings: Vec<EncoderReading> = measured.iter().flat_map(|m| m.encoders.iter().copied()).collect();
     let ro = if readings.is_empty() || calibration.wheel_radius_m <= 0.0 {
@@ -318,13 +355,6 @@ pub fn reconstruct(
         let track = RobotTrack::integrate(&readings, calibration.drive(), calibration.counter_bits);
         camera_poses(&track, &times, calibration.mount())
     };
-    if ro.is_none() && params.camera == CameraSource::Ro {
-        return Err(ReconstructError::MissingData {
-            path: path.to_path_buf(),
-            camera: "ro",
-            needs: "encoder readings and the wheels' calibration",
-        });
-    }
     let mvo_poses: Vec<Pose2> = measured
         .iter()
         .map(|m| pixel_motion_to_pose(&camera_model, &m.vo_pose_px))
@@ -345,6 +375,82 @@ pub fn reconstruct(
         camera_model.m_per_px,
         &params.fusion,
     );
+    Ok(CameraPass {
+        measured,
+        kept,
+        level,
+        ro,
+        mvo_poses,
+        fused,
+        camera_model,
+    })
+}
+
+/// The passes after the first, on a [`CameraPass`] of the same `store`:
+/// the walker located (from the corrections), refined, put on the ground
+/// and judged. `params`' camera-pass settings (`vo`, `fusion`) are those
+/// the pass was made with.
+pub fn reconstruct_with(
+    store: &dyn FrameStore,
+    pass: &CameraPass,
+    params: &ReconstructParams,
+    corrections: &Corrections,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<Reconstruction, ReconstructError> {
+    params.detection.validate()?;
+    let path = store.path();
+    let CameraPass {
+        measured,
+        kept,
+        level,
+        ro,
+        mvo_poses,
+        fused,
+        camera_model,
+    } = pass;
+    let camera_model = *camera_model;
+    if measured.len() != store.frame_count() {
+        return Err(ReconstructError::InvalidParameter {
+            name: "camera pass",
+            message: format!(
+                "made from {} frames, {} has {}",
+                measured.len(),
+                path.display(),
+                store.frame_count()
+            ),
+        });
+    }
+    if ro.is_none() && params.camera == CameraSource::Ro {
+        return Err(ReconstructError::MissingData {
+            path: path.to_path_buf(),
+            camera: "ro",
+            needs: "encoder readings and the wheels' calibration",
+        });
+    }
+    let frame_indices: Vec<u64> = measured.iter().map(|m| m.frame).collect();
+    corrections.check(&frame_indices, camera_model.width_px, camera_model.height_px)?;
+    let times: Vec<f64> = measured.iter().map(|m| m.mid_time_s).collect();
+    let threads = match params.threads {
+        0 => rayon::current_num_threads(),
+        n => n,
+    };
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| ReconstructError::InvalidParameter {
+            name: "threads",
+            message: e.to_string(),
+        })?;
+    // Level images made for another walker length are of no use.
+    let level_now = motion::working_level(
+        params.detection.length_px(camera_model.m_per_px),
+        camera_model.width_px,
+        camera_model.height_px,
+    );
+    let kept_levels = kept
+        .as_ref()
+        .filter(|_| *level == level_now)
+        .map(|k| &k.levels[..]);
 
     let poses: Vec<Pose2> = (0..measured.len())
         .map(|k| match params.camera {
@@ -368,7 +474,7 @@ pub fn reconstruct(
         &LocateInput {
             store,
             kept: kept.as_ref().map(|k| &k.pixels[..]),
-            kept_levels: kept.as_ref().map(|k| &k.levels[..]),
+            kept_levels,
             camera: &camera_model,
             poses: &poses,
             times_s: &times,
@@ -963,7 +1069,14 @@ fn refine_all(
                     pixels,
                     pose: pose(k),
                 };
-                if let Some(refined) = refiner.refine(camera, current, &views, estimate, polarity, &refine) {
+                let refined = refiner.refine(camera, current, &views, estimate, polarity, &refine);
+                if std::env::var_os("WT_DEBUG").is_some() {
+                    match &refined {
+                        Some(r) => eprintln!("REF {k} {:.2} {:.2} area {:.1} cnr {:.1} est {:.2} {:.2}", r.position_px.x, r.position_px.y, r.area_px, r.contrast_to_noise, estimate.x, estimate.y),
+                        None => eprintln!("REF {k} none est {:.2} {:.2}", estimate.x, estimate.y),
+                    }
+                }
+                if let Some(refined) = refined {
                     out.push((k, refined.position_px));
                 }
             }
