@@ -555,7 +555,7 @@ pub fn reconstruct_with(
     }
     judge_speed(&mut results, params.detection.max_speed_m_s);
     orient(&mut results, params.camera);
-    add_truth(&mut results, &measured);
+    add_truth(&mut results, measured);
 
     let mut summary = summarise(&results, params.camera);
     summary.walker_polarity = located.polarity;
