@@ -16,6 +16,25 @@ pub struct ChannelSpec {
 /// Name of the MCAP metadata record holding [`crate::RunMetadata`].
 pub const METADATA_NAME: &str = "walkertrack";
 
+/// The metadata record's key holding the CRC-32 (8 hex digits) of its other
+/// keys and values: MCAP gives metadata no checksum, and a flipped digit in
+/// the calibration would otherwise read as a different, plausible camera.
+pub const METADATA_CHECKSUM_KEY: &str = "metadata_crc32";
+
+/// CRC-32 of every key and value but the checksum's own, in key order, each
+/// preceded by its length (u32 LE), so no two different maps share a byte
+/// string.
+pub fn metadata_checksum(map: &std::collections::BTreeMap<String, String>) -> u32 {
+    let mut hasher = crc32fast::Hasher::new();
+    for (key, value) in map.iter().filter(|(k, _)| k.as_str() != METADATA_CHECKSUM_KEY) {
+        for text in [key, value] {
+            hasher.update(&(text.len() as u32).to_le_bytes());
+            hasher.update(text.as_bytes());
+        }
+    }
+    hasher.finalize()
+}
+
 /// Frame ids of the transform tree (REP-105 names): the odometry frame, the
 /// robot's axle midpoint, and the camera point.
 pub const ODOM_FRAME: &str = "odom";

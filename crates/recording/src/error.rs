@@ -30,6 +30,16 @@ pub enum RecordingError {
     /// The file is not an MCAP recording at all.
     #[error("{path}: not an MCAP file (it does not start with the MCAP magic bytes)")]
     NotMcap { path: PathBuf },
+    /// The file is walkertrack's, but its metadata record (the calibration
+    /// and settings) is damaged and no sound copy is left.
+    #[error(
+        "{path}: the recording's metadata record is damaged ({reason}); without the calibration it holds \
+         the frames cannot be used"
+    )]
+    DamagedMetadata { path: PathBuf, reason: String },
+    /// Refused: `recover` would write where it must not.
+    #[error("{path}: {reason}")]
+    Refused { path: PathBuf, reason: String },
     /// The file is MCAP but lacks what walkertrack writes.
     #[error("{path}: not a walkertrack recording: {reason}")]
     NotWalkertrack { path: PathBuf, reason: String },

@@ -1,9 +1,11 @@
 //! A recording summarised for `walkertrack inspect`: how long, how many
 //! frames at what rate, which channels, the calibration, the gaps where the
-//! source dropped frames, and how much of a cut-off file was recovered.
+//! source dropped frames, how much of a cut-off file was recovered, and
+//! which frames damage cost.
 
 use serde::Serialize;
 
+use crate::damage::DamagedFrames;
 use crate::messages::Calibration;
 use crate::reader::{ChannelInfo, Recording};
 
@@ -33,6 +35,15 @@ pub struct Inspection {
     pub calibration: Calibration,
     pub gaps: Vec<Gap>,
     pub truncated: bool,
+    /// Some part of the file is damaged: `problem` says where, and
+    /// `damaged_frames` which frames it cost.
+    pub damaged: bool,
+    /// Every chunk was read whole and checked against its CRC; before
+    /// that, damage inside a chunk is not known.
+    pub verified: bool,
+    /// The file is whole and, verified, undamaged.
+    pub complete: bool,
+    pub damaged_frames: Vec<DamagedFrames>,
     pub recovered_frames: usize,
     pub recovered_chunks: usize,
     pub file_bytes: u64,
@@ -41,7 +52,9 @@ pub struct Inspection {
 }
 
 impl Inspection {
-    /// Summarises `recording` from its index alone (no frame is decompressed).
+    /// Summarises `recording` from its index alone (no frame is
+    /// decompressed): verify it first ([`Recording::verify`]) for damage
+    /// inside chunks to be found.
     pub fn of(recording: &Recording) -> Self {
         let frames = recording.frame_count();
         let time = |p: usize| recording.frame_time_s(p).unwrap_or(0.0);
@@ -83,6 +96,10 @@ impl Inspection {
             calibration,
             gaps,
             truncated: recovery.truncated,
+            damaged: recovery.damaged,
+            verified: recovery.verified,
+            complete: !recovery.truncated && !recovery.damaged && recovery.verified,
+            damaged_frames: recording.damaged_frames(),
             recovered_frames: recovery.recovered_frames,
             recovered_chunks: recovery.recovered_chunks,
             file_bytes: recovery.file_bytes,

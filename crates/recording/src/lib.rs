@@ -6,22 +6,30 @@
 //! is cut off at any byte.
 //!
 //! - [`RecordingWriter`] writes (`writer`); [`Recording`] reads, in order or by
-//!   position (`reader`); `scan` finds the structure of whole or cut files;
-//!   [`Inspection`] summarises one.
+//!   position (`reader`, opened by `open`); `scan` finds the structure of
+//!   whole, cut or damaged files, `chunk` decompresses and checks one chunk,
+//!   `damage` reads every chunk to find and report what damage cost;
+//!   [`recover`] writes a clean copy of what is readable; [`Inspection`]
+//!   summarises one.
 //! - `channels` lists the topics; `messages` the walkertrack message types;
 //!   `protobuf` encodes the Foxglove messages. `docs/recording.md` is the
 //!   user's description of the format.
 
 pub mod channels;
+mod chunk;
+mod damage;
 mod error;
 mod inspect;
 pub mod messages;
+mod open;
 pub mod protobuf;
 mod reader;
+mod recover;
 mod scan;
 mod writer;
 
 pub use channels::METADATA_NAME;
+pub use damage::DamagedFrames;
 pub use error::RecordingError;
 pub use inspect::{Gap, Inspection};
 pub use messages::{
@@ -29,4 +37,6 @@ pub use messages::{
     RoiRecord, RunMetadata, TrackerState, TruthRecord, FORMAT_VERSION,
 };
 pub use reader::{ChannelInfo, ChunkSpan, FrameReader, Frames, RecordedFrame, Recording, Recovery};
+pub use recover::{recover, Recovered};
+pub use scan::{Damage, Lost};
 pub use writer::{time_ns, RecordingWriter, Sink, WriteSummary, WriterOptions};

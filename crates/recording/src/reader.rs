@@ -1,9 +1,11 @@
 //! Reading a recording: its metadata, its frames with their ticks, commands,
 //! tracker state and truth, in time order or by position, whole or cut off.
 //!
-//! [`Recording::open`] scans the file (`crate::scan`) and decompresses only
-//! the first chunk (the channels) and any chunk whose message indexes were
-//! lost, so it is fast whatever the file's length. A frame's *position* is
+//! [`Recording::open`] (`crate::open`) scans the file (`crate::scan`) and
+//! decompresses only the first chunk (the channels) and any chunk whose
+//! message indexes were lost or that was found despite damage, so it is fast
+//! whatever the file's length; [`Recording::verify`] (`crate::damage`)
+//! reads every chunk whole and leaves out the damaged ones. A frame's *position* is
 //! its ordinal in the file, `0..frame_count()`; its *index* is the source's
 //! sequence number, which skips where the source dropped frames.
 //! [`FrameReader`] gives random access (one per thread for parallel work;
@@ -11,19 +13,18 @@
 
 use std::collections::BTreeMap;
 use std::fs::File;
-use std::io::{Read, Seek, SeekFrom};
 use std::path::{Path, PathBuf};
 
 use hal::Frame;
 use mcap::records::Record;
 use robot::EncoderReading;
 
-use crate::channels::{self, METADATA_NAME};
+use crate::channels;
+use crate::chunk::{ChunkDecoder, ChunkEntry, SchemaData};
 use crate::messages::{
-    Calibration, CommandRecord, EncoderRecord, EventRecord, FrameInfo, PoseRecord, RunMetadata, TrackerState,
-    TruthRecord, FORMAT_VERSION,
+    Calibration, CommandRecord, EncoderRecord, EventRecord, FrameInfo, RunMetadata, TrackerState, TruthRecord,
 };
-use crate::scan::{scan, ChunkEntry};
+use crate::scan::Damage;
 use crate::{protobuf, RecordingError};
 
 /// One channel of the file.
@@ -40,15 +41,24 @@ pub struct ChannelInfo {
 /// How much of the file could be used.
 #[derive(Debug, Clone, PartialEq, Eq, serde::Serialize)]
 pub struct Recovery {
-    /// The file lacks its proper end (it was cut off, or damaged).
+    /// The file lacks its proper end: it was cut off.
     pub truncated: bool,
+    /// Some part of the file is damaged (see `damage`).
+    pub damaged: bool,
+    /// Every chunk was decompressed and checked against its CRC
+    /// ([`Recording::verify`]); before that, damage inside a chunk's
+    /// compressed contents is not known.
+    pub verified: bool,
     pub file_bytes: u64,
     /// Bytes up to the end of the last whole record.
     pub recovered_bytes: u64,
     pub recovered_chunks: usize,
     pub recovered_frames: usize,
-    /// Where and why reading stopped early.
+    /// What is wrong with the file, in words: where and why reading stopped
+    /// early, and every damaged stretch; `None` for a sound file.
     pub problem: Option<String>,
+    /// The damaged stretches of the file, in file order.
+    pub damage: Vec<Damage>,
 }
 
 /// Where a recovered chunk ends in the file and which frames it holds.
@@ -93,114 +103,32 @@ enum Kind {
 /// A recording opened for reading.
 #[derive(Debug, Clone)]
 pub struct Recording {
-    path: PathBuf,
-    metadata: RunMetadata,
-    channels: BTreeMap<u16, ChannelInfo>,
-    chunks: Vec<ChunkEntry>,
+    pub(crate) path: PathBuf,
+    pub(crate) metadata: RunMetadata,
+    /// The metadata record as the file holds it (for `recover`).
+    pub(crate) raw_metadata: BTreeMap<String, String>,
+    /// The header's library field, when it could be read.
+    pub(crate) library: Option<String>,
+    pub(crate) channels: BTreeMap<u16, ChannelInfo>,
+    /// Schemas by id, as the file holds them (for `recover`).
+    pub(crate) schemas: BTreeMap<u16, SchemaData>,
+    /// Channel id -> schema id.
+    pub(crate) channel_schemas: BTreeMap<u16, u16>,
+    pub(crate) chunks: Vec<ChunkEntry>,
     /// Position of each chunk's first frame; one more entry, the total.
-    chunk_first_frame: Vec<usize>,
+    pub(crate) chunk_first_frame: Vec<usize>,
     /// Capture time of every frame, ns (the image messages' log times).
-    frame_times_ns: Vec<u64>,
-    recovery: Recovery,
+    pub(crate) frame_times_ns: Vec<u64>,
+    /// The source's number of every frame (its image message's sequence),
+    /// once the chunks have been read whole ([`Recording::verify`]).
+    pub(crate) frame_numbers: Option<Vec<u64>>,
+    /// Why the file ends early, if it does (a cut).
+    pub(crate) cut: Option<String>,
+    pub(crate) recovery: Recovery,
 }
 
 impl Recording {
-    /// Opens `path`, recovering what a cut-off file holds.
-    pub fn open(path: &Path) -> Result<Self, RecordingError> {
-        let scan = scan(path)?;
-        let not_ours = |reason: &str| RecordingError::NotWalkertrack {
-            path: path.to_path_buf(),
-            reason: reason.to_string(),
-        };
-        let raw_metadata = scan
-            .metadata
-            .get(METADATA_NAME)
-            .ok_or_else(|| not_ours("it has no `walkertrack` metadata record"))?;
-        let metadata = parse_metadata(path, raw_metadata)?;
-        let mut recording = Self {
-            path: path.to_path_buf(),
-            metadata,
-            channels: BTreeMap::new(),
-            chunks: Vec::new(),
-            chunk_first_frame: vec![0],
-            frame_times_ns: Vec::new(),
-            recovery: Recovery {
-                truncated: !scan.complete,
-                file_bytes: scan.file_bytes,
-                recovered_bytes: scan.recovered_bytes,
-                recovered_chunks: 0,
-                recovered_frames: 0,
-                problem: scan.problem.clone(),
-            },
-        };
-        let mut file = open_file(path)?;
-        let mut decoder = ChunkDecoder::default();
-        for (i, chunk) in scan.chunks.into_iter().enumerate() {
-            let needs_decoding = i == 0 || recording.channels.is_empty() || chunk.index.is_none();
-            let counts = if needs_decoding {
-                match decoder.records(&mut file, &chunk) {
-                    Ok(records) => recording.count_records(records),
-                    Err(reason) => {
-                        recording.recovery.truncated = true;
-                        recording.recovery.problem = Some(format!(
-                            "chunk at byte {} is damaged ({reason}); frames after it are lost",
-                            chunk.records_offset
-                        ));
-                        break;
-                    }
-                }
-            } else {
-                chunk.index.clone().unwrap_or_default()
-            };
-            let image_id = recording.channel_id(channels::IMAGE.topic);
-            for (channel, times) in &counts {
-                if let Some(info) = recording.channels.get_mut(channel) {
-                    info.messages += times.len() as u64;
-                }
-                if Some(*channel) == image_id {
-                    recording.frame_times_ns.extend_from_slice(times);
-                }
-            }
-            recording.chunks.push(chunk);
-            recording.chunk_first_frame.push(recording.frame_times_ns.len());
-        }
-        if recording.channel_id(channels::IMAGE.topic).is_none() {
-            return Err(not_ours("it has no /camera/image channel"));
-        }
-        recording.recovery.recovered_chunks = recording.chunks.len();
-        recording.recovery.recovered_frames = recording.frame_times_ns.len();
-        Ok(recording)
-    }
-
-    /// Registers the channels of a decompressed chunk and counts its messages.
-    fn count_records(&mut self, records: RecordIter<'_>) -> BTreeMap<u16, Vec<u64>> {
-        let mut counts: BTreeMap<u16, Vec<u64>> = BTreeMap::new();
-        for record in records.flatten() {
-            match record {
-                Record::Channel(channel) => {
-                    self.channels.entry(channel.id).or_insert_with(|| ChannelInfo {
-                        id: channel.id,
-                        topic: channel.topic.clone(),
-                        schema_name: String::new(),
-                        message_encoding: channel.message_encoding.clone(),
-                        messages: 0,
-                    });
-                    if let Some(schema) = channels::ALL.iter().find(|s| s.topic == channel.topic) {
-                        if let Some(info) = self.channels.get_mut(&channel.id) {
-                            info.schema_name = schema.schema_name.to_string();
-                        }
-                    }
-                }
-                Record::Message { header, .. } => {
-                    counts.entry(header.channel_id).or_default().push(header.log_time)
-                }
-                _ => {}
-            }
-        }
-        counts
-    }
-
-    fn channel_id(&self, topic: &str) -> Option<u16> {
+    pub(crate) fn channel_id(&self, topic: &str) -> Option<u16> {
         self.channels.values().find(|c| c.topic == topic).map(|c| c.id)
     }
 
@@ -479,145 +407,10 @@ fn decode_image(data: &[u8], sequence: u32, log_time: u64, publish_time: u64) ->
     })
 }
 
-fn open_file(path: &Path) -> Result<File, RecordingError> {
+pub(crate) fn open_file(path: &Path) -> Result<File, RecordingError> {
     File::open(path).map_err(|source| RecordingError::Io {
         path: path.to_path_buf(),
         action: "opening the recording",
         source,
     })
-}
-
-fn parse_metadata(path: &Path, raw: &BTreeMap<String, String>) -> Result<RunMetadata, RecordingError> {
-    let bad = |key: &str, why: String| RecordingError::NotWalkertrack {
-        path: path.to_path_buf(),
-        reason: format!("metadata `{key}`: {why}"),
-    };
-    let get = |key: &str| {
-        raw.get(key)
-            .cloned()
-            .ok_or_else(|| bad(key, "missing".to_string()))
-    };
-    let format_version: u32 = get("format_version")?
-        .parse()
-        .map_err(|e| bad("format_version", format!("{e}")))?;
-    if format_version > FORMAT_VERSION {
-        return Err(RecordingError::NewerFormat {
-            path: path.to_path_buf(),
-            found: format_version,
-            supported: FORMAT_VERSION,
-        });
-    }
-    let seed = match get("seed")?.as_str() {
-        "" => None,
-        s => Some(s.parse().map_err(|e| bad("seed", format!("{e}")))?),
-    };
-    let calibration: Calibration =
-        serde_json::from_str(&get("calibration")?).map_err(|e| bad("calibration", e.to_string()))?;
-    let start_pose: Option<PoseRecord> = match raw.get("start_pose").map(String::as_str) {
-        None | Some("") => None,
-        Some(s) => Some(serde_json::from_str(s).map_err(|e| bad("start_pose", e.to_string()))?),
-    };
-    Ok(RunMetadata {
-        format_version,
-        software_version: get("software_version")?,
-        source: get("source")?,
-        seed,
-        calibration,
-        scenario_toml: raw.get("scenario_toml").cloned().unwrap_or_default(),
-        tracker_config_json: raw.get("tracker_config_json").cloned().unwrap_or_default(),
-        start_pose,
-    })
-}
-
-/// Decompresses chunks into a reused buffer.
-#[derive(Default)]
-struct ChunkDecoder {
-    compressed: Vec<u8>,
-    records: Vec<u8>,
-    zstd: Option<zstd::bulk::Decompressor<'static>>,
-}
-
-impl ChunkDecoder {
-    fn records(&mut self, file: &mut File, chunk: &ChunkEntry) -> Result<RecordIter<'_>, String> {
-        const MAX_CHUNK_BYTES: u64 = 1 << 30;
-        if chunk.records_len > MAX_CHUNK_BYTES || chunk.uncompressed_len > MAX_CHUNK_BYTES {
-            return Err(format!(
-                "a chunk of {} bytes ({} uncompressed) is beyond what walkertrack writes",
-                chunk.records_len, chunk.uncompressed_len
-            ));
-        }
-        self.compressed.resize(chunk.records_len as usize, 0);
-        file.seek(SeekFrom::Start(chunk.records_offset))
-            .map_err(|e| e.to_string())?;
-        file.read_exact(&mut self.compressed).map_err(|e| e.to_string())?;
-        match chunk.compression.as_str() {
-            "" => std::mem::swap(&mut self.records, &mut self.compressed),
-            "zstd" => {
-                self.records.clear();
-                self.records.reserve(chunk.uncompressed_len as usize);
-                let zstd = match &mut self.zstd {
-                    Some(zstd) => zstd,
-                    None => self
-                        .zstd
-                        .insert(zstd::bulk::Decompressor::new().map_err(|e| format!("zstd: {e}"))?),
-                };
-                zstd.decompress_to_buffer(&self.compressed[..], &mut self.records)
-                    .map_err(|e| format!("zstd: {e}"))?;
-            }
-            other => {
-                return Err(format!(
-                    "chunk compressed with `{other}`, which walkertrack does not read"
-                ))
-            }
-        }
-        if self.records.len() as u64 != chunk.uncompressed_len {
-            return Err(format!(
-                "decompressed to {} bytes, the chunk says {}",
-                self.records.len(),
-                chunk.uncompressed_len
-            ));
-        }
-        if chunk.uncompressed_crc != 0 && crc32fast::hash(&self.records) != chunk.uncompressed_crc {
-            return Err("its checksum does not match".to_string());
-        }
-        Ok(RecordIter {
-            bytes: &self.records,
-            at: 0,
-        })
-    }
-}
-
-/// The records inside a decompressed chunk.
-struct RecordIter<'a> {
-    bytes: &'a [u8],
-    at: usize,
-}
-
-impl<'a> Iterator for RecordIter<'a> {
-    type Item = Result<Record<'a>, String>;
-
-    fn next(&mut self) -> Option<Self::Item> {
-        if self.at >= self.bytes.len() {
-            return None;
-        }
-        let head = self.bytes.get(self.at..self.at + 9);
-        let parsed = head
-            .and_then(|head| {
-                let length = usize::try_from(u64::from_le_bytes(head[1..9].try_into().ok()?)).ok()?;
-                let body_at = self.at + 9;
-                let body = self.bytes.get(body_at..body_at.checked_add(length)?)?;
-                Some((head[0], body, body_at + length))
-            })
-            .ok_or_else(|| format!("record at offset {} of the chunk runs past its end", self.at));
-        Some(match parsed {
-            Ok((opcode, body, end)) => {
-                self.at = end;
-                mcap::parse_record(opcode, body).map_err(|e| e.to_string())
-            }
-            Err(message) => {
-                self.at = self.bytes.len();
-                Err(message)
-            }
-        })
-    }
 }

@@ -27,7 +27,7 @@ use mcap::records::{MessageHeader, Metadata};
 use mcap::{McapError, WriteOptions};
 use robot::EncoderReading;
 
-use crate::channels::{self, ChannelSpec, CAMERA_FRAME, ODOM_FRAME, ROBOT_FRAME};
+use crate::channels::{self, CAMERA_FRAME, ODOM_FRAME, ROBOT_FRAME};
 use crate::messages::{
     CommandRecord, EncoderRecord, EventRecord, FrameInfo, RunMetadata, TrackerState, TruthRecord,
 };
@@ -136,6 +136,9 @@ pub struct RecordingWriter<S: Sink = File> {
     width_px: u32,
     height_px: u32,
     mount: Pose2,
+    /// Written again at the end of a finished file, so damage to the first
+    /// copy does not cost the calibration.
+    metadata_record: Metadata,
     buffer: Vec<u8>,
     sequences: [u32; channels::ALL.len()],
     frames: u64,
@@ -202,26 +205,24 @@ impl<S: Sink> RecordingWriter<S> {
         let mut mcap = write_options
             .create(durable)
             .map_err(|e| write_error(&path_buf, 0, e))?;
-        let mut add = |spec: &ChannelSpec| -> Result<u16, McapError> {
-            let schema = mcap.add_schema(spec.schema_name, spec.schema_encoding, spec.schema)?;
-            mcap.add_channel(schema, spec.topic, spec.message_encoding, &Default::default())
+        let [image, frame_info, encoders, command, odometry, transforms, tracker, truth, truth_walker, events] =
+            add_channels(&mut mcap)
+                .map_err(|e| write_error(&path_buf, 0, e))?
+                .map(|(_, channel)| channel);
+        let ids = ChannelIds {
+            image,
+            frame_info,
+            encoders,
+            command,
+            odometry,
+            transforms,
+            tracker,
+            truth,
+            truth_walker,
+            events,
         };
-        let ids = (|| -> Result<ChannelIds, McapError> {
-            Ok(ChannelIds {
-                image: add(&channels::IMAGE)?,
-                frame_info: add(&channels::FRAME_INFO)?,
-                encoders: add(&channels::ENCODERS)?,
-                command: add(&channels::COMMAND)?,
-                odometry: add(&channels::ODOMETRY)?,
-                transforms: add(&channels::TRANSFORMS)?,
-                tracker: add(&channels::TRACKER)?,
-                truth: add(&channels::TRUTH)?,
-                truth_walker: add(&channels::TRUTH_WALKER)?,
-                events: add(&channels::EVENTS)?,
-            })
-        })()
-        .map_err(|e| write_error(&path_buf, 0, e))?;
-        mcap.write_metadata(&metadata_record(metadata))
+        let metadata_record = metadata_record(metadata);
+        mcap.write_metadata(&metadata_record)
             .map_err(|e| write_error(&path_buf, 0, e))?;
         mcap.flush().map_err(|e| write_error(&path_buf, 0, e))?;
         let calibration = metadata.calibration;
@@ -233,6 +234,7 @@ impl<S: Sink> RecordingWriter<S> {
             width_px: calibration.width_px,
             height_px: calibration.height_px,
             mount: Pose2::new(calibration.camera_offset_m, 0.0, calibration.camera_yaw_rad),
+            metadata_record,
             buffer: Vec::with_capacity(calibration.width_px as usize * calibration.height_px as usize + 256),
             sequences: [0; channels::ALL.len()],
             frames: 0,
@@ -360,8 +362,11 @@ impl<S: Sink> RecordingWriter<S> {
             frames,
             chunks,
             chunk_start_s,
+            metadata_record,
             ..
         } = self;
+        mcap.write_metadata(&metadata_record)
+            .map_err(|e| write_error(&path, frames, e))?;
         mcap.finish().map_err(|e| write_error(&path, frames, e))?;
         let mut file = mcap.into_inner();
         file.inner.flush().map_err(|e| io_error(&path, frames, e))?;
@@ -457,10 +462,36 @@ fn metadata_record(metadata: &RunMetadata) -> Metadata {
         "start_pose".to_string(),
         metadata.start_pose.as_ref().map(to_json).unwrap_or_default(),
     );
+    let checksum = channels::metadata_checksum(&map);
+    map.insert(
+        channels::METADATA_CHECKSUM_KEY.to_string(),
+        format!("{checksum:08x}"),
+    );
     Metadata {
         name: channels::METADATA_NAME.to_string(),
         metadata: map,
     }
+}
+
+/// Adds walkertrack's schemas and channels, in the order every recording
+/// has them: (schema id, channel id) in [`channels::ALL`]'s order.
+pub(crate) fn add_channels<W: Write + Seek>(
+    mcap: &mut mcap::Writer<W>,
+) -> Result<[(u16, u16); channels::ALL.len()], McapError> {
+    let mut ids = [(0, 0); channels::ALL.len()];
+    for (id, spec) in ids.iter_mut().zip(&channels::ALL) {
+        let schema = mcap.add_schema(spec.schema_name, spec.schema_encoding, spec.schema)?;
+        let channel = mcap.add_channel(schema, spec.topic, spec.message_encoding, &Default::default())?;
+        *id = (schema, channel);
+    }
+    Ok(ids)
+}
+
+/// The ids [`add_channels`] gives, found by doing it in memory: the
+/// reader's fallback when a file's channel list is lost.
+pub(crate) fn channel_layout() -> Result<[(u16, u16); channels::ALL.len()], String> {
+    let mut mcap = mcap::Writer::new(std::io::Cursor::new(Vec::new())).map_err(|e| e.to_string())?;
+    add_channels(&mut mcap).map_err(|e| e.to_string())
 }
 
 /// JSON of a plain struct of numbers, which serde_json cannot fail to write
