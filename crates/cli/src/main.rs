@@ -7,6 +7,8 @@ mod demo;
 mod inspect;
 mod output;
 mod reconstruct;
+mod report;
+mod review;
 mod robot;
 mod sim_frames;
 mod simulate;
@@ -40,6 +42,10 @@ enum Command {
     Reconstruct(reconstruct::Args),
     /// Analyse trajectories: MSD and gamma, turn symmetry, statistics, plots.
     Analyze(analyze::Args),
+    /// Look at a reconstruction's frames in the browser and correct them (DIR/corrections.csv), re-run it.
+    Review(review::Args),
+    /// Write DIR/report.html for a reconstruction folder: the mosaic, the analysis, the frames to look at.
+    Report(report::Args),
     /// Describe recordings: frames, rate, channels, calibration, gaps, and what a cut-off file still holds.
     Inspect(inspect::Args),
     /// The real-time loop on the robot (or, with --hil, with the firmware in simavr), recorded.
@@ -92,6 +98,8 @@ fn main() -> ExitCode {
         Command::Calibrate(args) => calibrate::run(&args),
         Command::Analyze(args) => analyze::run(&args),
         Command::Reconstruct(args) => reconstruct::run(&args),
+        Command::Review(args) => review::run(&args),
+        Command::Report(args) => report::run(&args),
         Command::Scenarios { show } => scenarios(show.as_deref()),
     };
     match result {

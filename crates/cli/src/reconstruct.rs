@@ -179,6 +179,16 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         .with_context(|| format!("cannot reconstruct {}", input_path.display()))?;
     bar.finish_and_clear();
     output::write_all(&reconstruction, &args.out, "walker")?;
+    // So that `review DIR` and `report DIR` find the frames and re-run
+    // with the same settings.
+    let folder = !is_recording && args.input.is_dir();
+    review::Source {
+        input: input_path.clone(),
+        m_per_px: args.m_per_px.filter(|_| folder),
+        fps: args.fps.filter(|_| folder),
+        params: params.clone(),
+    }
+    .save(&args.out)?;
     let s = &reconstruction.summary;
     eprintln!(
         "walkertrack: {} frames, {} detected, {} doubtful, {} missing; walker {:.3} m, camera {:.3} m ({})",

@@ -9,7 +9,7 @@ pub mod demo;
 mod error;
 pub mod hil;
 pub mod output;
-mod report;
+pub mod report;
 pub mod robot_run;
 pub mod simulate;
 pub mod validate;

@@ -1,7 +1,8 @@
 //! One self-contained HTML page for a person to read: headings, plain
 //! paragraphs, tables and figures, with every figure embedded as a base64
-//! PNG so the page opens anywhere, offline, as a single file. The demo and
-//! the validation decide what goes on their page; this module only owns how
+//! PNG so the page opens anywhere, offline, as a single file. The demo, the
+//! validation and `walkertrack report` (`review::report`) decide what goes on
+//! their page; this module only owns how
 //! a page is written.
 
 use std::fmt::Write as _;
@@ -103,6 +104,17 @@ impl Page {
         }
         self.html += "</div>\n";
         Ok(())
+    }
+
+    /// One figure from PNG bytes in memory, embedded, with its caption.
+    pub fn image(&mut self, png: &[u8], caption: &str) {
+        let _ = writeln!(
+            self.html,
+            "<div class=\"figs\"><figure><img alt=\"{}\" src=\"data:image/png;base64,{}\"><figcaption>{}</figcaption></figure></div>",
+            escape(caption),
+            base64(png),
+            escape(caption)
+        );
     }
 
     /// Closes the page and writes it to `path`.

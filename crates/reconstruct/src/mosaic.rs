@@ -154,7 +154,12 @@ pub fn build(
                 ),
             });
         }
-        levels.build(&frame.pixels, camera.width_px as usize, camera.height_px as usize, level);
+        levels.build(
+            &frame.pixels,
+            camera.width_px as usize,
+            camera.height_px as usize,
+            level,
+        );
         paste(&mut mosaic, &mut nearest, camera, pose, &corners, &levels);
         mosaic.pasted_frames += 1;
     }
@@ -267,7 +272,7 @@ fn paste(
 
 /// The walker's path: red segments between consecutive known positions
 /// (a gap of unknown frames is bridged), its start a green disc.
-fn draw_path(mosaic: &mut Mosaic, walker: &[Option<Vec2>]) {
+pub fn draw_path(mosaic: &mut Mosaic, walker: &[Option<Vec2>]) {
     let points: Vec<Vec2> = walker.iter().flatten().map(|&g| mosaic.ground_to_px(g)).collect();
     for pair in points.windows(2) {
         line(mosaic, pair[0], pair[1], [220, 30, 30]);
@@ -276,7 +281,12 @@ fn draw_path(mosaic: &mut Mosaic, walker: &[Option<Vec2>]) {
         for dr in -3i32..=3 {
             for dc in -3i32..=3 {
                 if dr * dr + dc * dc <= 9 {
-                    put(mosaic, start.x + f64::from(dc), start.y + f64::from(dr), [20, 160, 40]);
+                    put(
+                        mosaic,
+                        start.x + f64::from(dc),
+                        start.y + f64::from(dr),
+                        [20, 160, 40],
+                    );
                 }
             }
         }
@@ -321,10 +331,9 @@ mod tests {
             let mut frame = Frame::new(self.camera.width_px, self.camera.height_px);
             for v in 0..self.camera.height_px {
                 for u in 0..self.camera.width_px {
-                    let g = self.camera.pixel_to_ground(
-                        &self.poses[position],
-                        Vec2::new(f64::from(u), f64::from(v)),
-                    );
+                    let g = self
+                        .camera
+                        .pixel_to_ground(&self.poses[position], Vec2::new(f64::from(u), f64::from(v)));
                     frame.pixels[(v * self.camera.width_px + u) as usize] = grey_at(g);
                 }
             }
@@ -356,18 +365,32 @@ mod tests {
             ..Default::default()
         };
         let mosaic = build(&mut floor, &camera, &poses, &[], &params).unwrap();
-        assert!((mosaic.m_per_px - camera.m_per_px).abs() < 1e-12, "never finer than the frames");
-        assert!(mosaic.pasted_frames < poses.len() / 2, "{} pasted", mosaic.pasted_frames);
+        assert!(
+            (mosaic.m_per_px - camera.m_per_px).abs() < 1e-12,
+            "never finer than the frames"
+        );
+        assert!(
+            mosaic.pasted_frames < poses.len() / 2,
+            "{} pasted",
+            mosaic.pasted_frames
+        );
         // Every pixel under the cameras' centres is the floor's grey there.
         for pose in &poses {
             let g = pose.translation();
             let p = mosaic.ground_to_px(g);
             let i = 3 * (p.y.round() as usize * mosaic.width_px as usize + p.x.round() as usize);
             let want = f64::from(grey_at(g));
-            assert!((f64::from(mosaic.rgb[i]) - want).abs() <= 25.0, "{} vs {want}", mosaic.rgb[i]);
+            assert!(
+                (f64::from(mosaic.rgb[i]) - want).abs() <= 25.0,
+                "{} vs {want}",
+                mosaic.rgb[i]
+            );
         }
         let drawn = build(&mut floor, &camera, &poses, &walker, &params).unwrap();
-        assert!(drawn.rgb.chunks(3).any(|p| p == [220, 30, 30]), "the path is drawn");
+        assert!(
+            drawn.rgb.chunks(3).any(|p| p == [220, 30, 30]),
+            "the path is drawn"
+        );
         let small = build(
             &mut floor,
             &camera,

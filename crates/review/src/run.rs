@@ -1,0 +1,324 @@
+//! The per-frame view of a reconstruction that the page shows: each frame's
+//! flag, confidence, pixel, camera pose and the walker on the ground, from a
+//! [`Reconstruction`] just computed or from a folder's files
+//! (`trajectory.csv`, `camera.csv`, `reconstruction.json`), so a folder opens
+//! without reconstructing anything.
+//!
+//! Ground coordinates here are the camera trajectory's (relative to the
+//! first frame's camera), not `trajectory.csv`'s (origin at the walker's
+//! first position): the mosaic, the camera and the walker then share one
+//! frame, `walker = camera.pixel_to_ground(pose, pixel)`.
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::fmt::Write as _;
+use std::path::Path;
+
+use geometry::{CameraModel, Pose2, Vec2};
+use reconstruct::{output, CameraSource, Reconstruction, WalkerFlag};
+
+use crate::ReviewError;
+
+/// One frame as the page shows it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FrameView {
+    /// The source's frame index (as `corrections.csv` and Foxglove count).
+    pub frame: u64,
+    pub time_s: f64,
+    pub flag: WalkerFlag,
+    pub confidence: f64,
+    pub pixel: Option<Vec2>,
+    /// The chosen camera trajectory's pose.
+    pub camera: Pose2,
+    /// The walker on the ground, in the camera trajectory's frame.
+    pub walker: Option<Vec2>,
+}
+
+/// A whole run as the page shows it.
+#[derive(Debug, Clone)]
+pub struct RunView {
+    pub frames: Vec<FrameView>,
+    pub camera_model: CameraModel,
+    pub camera: CameraSource,
+    /// `reconstruction.json`, passed on to the page as it is.
+    pub summary: serde_json::Value,
+}
+
+/// One letter a frame, for the page's timeline.
+fn flag_letter(flag: WalkerFlag) -> char {
+    match flag {
+        WalkerFlag::Detected => 'd',
+        WalkerFlag::Doubtful => 'q',
+        WalkerFlag::Corrected => 'c',
+        WalkerFlag::Missing => 'm',
+        WalkerFlag::Absent => 'a',
+    }
+}
+
+fn parse_flag(text: &str) -> Option<WalkerFlag> {
+    Some(match text {
+        "detected" => WalkerFlag::Detected,
+        "doubtful" => WalkerFlag::Doubtful,
+        "corrected" => WalkerFlag::Corrected,
+        "missing" => WalkerFlag::Missing,
+        "absent" => WalkerFlag::Absent,
+        _ => return None,
+    })
+}
+
+impl RunView {
+    pub fn from_reconstruction(r: &Reconstruction) -> Self {
+        let source = r.summary.camera;
+        let frames = r
+            .frames
+            .iter()
+            .map(|f| {
+                let camera = match source {
+                    CameraSource::Ro => f.camera_ro.unwrap_or(f.camera_fused.pose),
+                    CameraSource::Mvo => f.camera_mvo,
+                    CameraSource::Fused => f.camera_fused.pose,
+                };
+                FrameView {
+                    frame: f.frame,
+                    time_s: f.time_s,
+                    flag: f.flag,
+                    confidence: f.confidence,
+                    pixel: f.walker_px,
+                    camera,
+                    walker: f.walker_px.map(|p| r.camera_model.pixel_to_ground(&camera, p)),
+                }
+            })
+            .collect();
+        Self {
+            frames,
+            camera_model: r.camera_model,
+            camera: source,
+            summary: serde_json::to_value(&r.summary).unwrap_or_default(),
+        }
+    }
+
+    /// Reads a reconstruction folder; `absent` are the frames the
+    /// corrections declare absent (the files do not tell them from missing).
+    pub fn load(dir: &Path, camera_model: CameraModel, absent: &BTreeSet<u64>) -> Result<Self, ReviewError> {
+        crate::source::check_folder(dir)?;
+        let summary_path = dir.join(output::SUMMARY_JSON);
+        let text =
+            std::fs::read_to_string(&summary_path).map_err(ReviewError::io(&summary_path, "reading"))?;
+        let summary: serde_json::Value = serde_json::from_str(&text).map_err(|e| ReviewError::Parse {
+            path: summary_path.clone(),
+            line: e.line(),
+            message: e.to_string(),
+        })?;
+        let camera = match summary.get("camera").and_then(|c| c.as_str()) {
+            Some("ro") => CameraSource::Ro,
+            Some("mvo") => CameraSource::Mvo,
+            _ => CameraSource::Fused,
+        };
+        let prefix = match camera {
+            CameraSource::Ro => "ro",
+            CameraSource::Mvo => "mvo",
+            CameraSource::Fused => "fused",
+        };
+        let walker = read_trajectory(&dir.join(output::TRAJECTORY_CSV))?;
+        let camera_path = dir.join(output::CAMERA_CSV);
+        let table = Table::read(&camera_path)?;
+        let (t, frame) = (table.column("t")?, table.column("frame")?);
+        let (x, y, theta) = (
+            table.column(&format!("{prefix}_x"))?,
+            table.column(&format!("{prefix}_y"))?,
+            table.column(&format!("{prefix}_theta"))?,
+        );
+        let fused = (
+            table.column("fused_x")?,
+            table.column("fused_y")?,
+            table.column("fused_theta")?,
+        );
+        let mut frames = Vec::with_capacity(table.rows.len());
+        for (i, row) in table.rows.iter().enumerate() {
+            let line = i + 2;
+            let frame: u64 = table.number(row, frame, line)?;
+            // RO may be empty in a row (no encoder reading yet): the fused
+            // pose stands in, as in the pipeline.
+            let pose = match (
+                table.number::<f64>(row, x, line),
+                table.number::<f64>(row, y, line),
+                table.number::<f64>(row, theta, line),
+            ) {
+                (Ok(x), Ok(y), Ok(theta)) => Pose2::new(x, y, theta),
+                _ => Pose2::new(
+                    table.number(row, fused.0, line)?,
+                    table.number(row, fused.1, line)?,
+                    table.number(row, fused.2, line)?,
+                ),
+            };
+            let (flag, confidence, pixel) = match walker.get(&frame) {
+                Some(&(flag, confidence, pixel)) => (flag, confidence, Some(pixel)),
+                None if absent.contains(&frame) => (WalkerFlag::Absent, 0.0, None),
+                None => (WalkerFlag::Missing, 0.0, None),
+            };
+            frames.push(FrameView {
+                frame,
+                time_s: table.number(row, t, line)?,
+                flag,
+                confidence,
+                pixel,
+                camera: pose,
+                walker: pixel.map(|p| camera_model.pixel_to_ground(&pose, p)),
+            });
+        }
+        Ok(Self {
+            frames,
+            camera_model,
+            camera,
+            summary,
+        })
+    }
+
+    /// The position of a frame index.
+    pub fn position_of(&self, frame: u64) -> Option<usize> {
+        self.frames.binary_search_by_key(&frame, |f| f.frame).ok()
+    }
+
+    /// The page's JSON: one array per quantity (18,000 frames in about
+    /// 1.5 MB, decimals as the files have them).
+    pub fn to_json(&self) -> String {
+        let n = self.frames.len();
+        let mut out = String::with_capacity(100 * n + 1024);
+        let m = &self.camera_model;
+        let _ = write!(
+            out,
+            "{{\"frames\":{n},\"width_px\":{},\"height_px\":{},\"m_per_px\":{},\"cu\":{},\"cv\":{},\"camera\":\"{}\",\"summary\":{}",
+            m.width_px,
+            m.height_px,
+            m.m_per_px,
+            m.principal_u_px,
+            m.principal_v_px,
+            self.camera.name(),
+            self.summary
+        );
+        let column = |out: &mut String, name: &str, value: &dyn Fn(&FrameView, &mut String)| {
+            let _ = write!(out, ",\"{name}\":[");
+            for (i, f) in self.frames.iter().enumerate() {
+                if i > 0 {
+                    out.push(',');
+                }
+                value(f, out);
+            }
+            out.push(']');
+        };
+        let optional = |out: &mut String, v: Option<f64>, decimals: usize| match v {
+            Some(v) if v.is_finite() => {
+                let _ = write!(out, "{v:.decimals$}");
+            }
+            _ => out.push_str("null"),
+        };
+        column(&mut out, "frame", &|f, o| {
+            let _ = write!(o, "{}", f.frame);
+        });
+        column(&mut out, "t", &|f, o| {
+            let _ = write!(o, "{:.4}", f.time_s);
+        });
+        column(&mut out, "confidence", &|f, o| {
+            let _ = write!(o, "{:.3}", f.confidence);
+        });
+        column(&mut out, "u", &|f, o| optional(o, f.pixel.map(|p| p.x), 2));
+        column(&mut out, "v", &|f, o| optional(o, f.pixel.map(|p| p.y), 2));
+        column(&mut out, "cx", &|f, o| optional(o, Some(f.camera.x), 5));
+        column(&mut out, "cy", &|f, o| optional(o, Some(f.camera.y), 5));
+        column(&mut out, "ctheta", &|f, o| optional(o, Some(f.camera.theta), 4));
+        column(&mut out, "wx", &|f, o| optional(o, f.walker.map(|p| p.x), 5));
+        column(&mut out, "wy", &|f, o| optional(o, f.walker.map(|p| p.y), 5));
+        out.push_str(",\"flag\":\"");
+        out.extend(self.frames.iter().map(|f| flag_letter(f.flag)));
+        out.push_str("\"}");
+        out
+    }
+}
+
+/// `trajectory.csv`: by frame index, the flag, the confidence, the pixel.
+fn read_trajectory(path: &Path) -> Result<BTreeMap<u64, (WalkerFlag, f64, Vec2)>, ReviewError> {
+    let table = Table::read(path)?;
+    let (frame, flag, confidence, u, v) = (
+        table.column("frame")?,
+        table.column("flag")?,
+        table.column("confidence")?,
+        table.column("u_px")?,
+        table.column("v_px")?,
+    );
+    let mut out = BTreeMap::new();
+    for (i, row) in table.rows.iter().enumerate() {
+        let line = i + 2;
+        let name = row.get(flag).map(String::as_str).unwrap_or("");
+        let parsed = parse_flag(name).ok_or_else(|| ReviewError::Parse {
+            path: path.to_path_buf(),
+            line,
+            message: format!("flag `{name}` is not one of detected, doubtful, corrected"),
+        })?;
+        out.insert(
+            table.number(row, frame, line)?,
+            (
+                parsed,
+                table.number(row, confidence, line)?,
+                Vec2::new(table.number(row, u, line)?, table.number(row, v, line)?),
+            ),
+        );
+    }
+    Ok(out)
+}
+
+/// A CSV file with a header, read whole.
+struct Table {
+    path: std::path::PathBuf,
+    header: Vec<String>,
+    rows: Vec<Vec<String>>,
+}
+
+impl Table {
+    fn read(path: &Path) -> Result<Self, ReviewError> {
+        let text = std::fs::read_to_string(path).map_err(ReviewError::io(path, "reading"))?;
+        let mut lines = text.lines();
+        let header = lines
+            .next()
+            .ok_or_else(|| ReviewError::Parse {
+                path: path.to_path_buf(),
+                line: 1,
+                message: "empty: expected a header".to_string(),
+            })?
+            .split(',')
+            .map(|s| s.trim().to_string())
+            .collect();
+        let rows = lines
+            .filter(|l| !l.trim().is_empty())
+            .map(|l| l.split(',').map(|s| s.trim().to_string()).collect())
+            .collect();
+        Ok(Self {
+            path: path.to_path_buf(),
+            header,
+            rows,
+        })
+    }
+
+    fn column(&self, name: &str) -> Result<usize, ReviewError> {
+        self.header
+            .iter()
+            .position(|h| h == name)
+            .ok_or_else(|| ReviewError::Parse {
+                path: self.path.clone(),
+                line: 1,
+                message: format!("no column `{name}` in the header"),
+            })
+    }
+
+    fn number<T: std::str::FromStr>(
+        &self,
+        row: &[String],
+        column: usize,
+        line: usize,
+    ) -> Result<T, ReviewError> {
+        let text = row.get(column).map(String::as_str).unwrap_or("");
+        text.parse().map_err(|_| ReviewError::Parse {
+            path: self.path.clone(),
+            line,
+            message: format!("`{text}` in column `{}` is not a number", self.header[column]),
+        })
+    }
+}
