@@ -85,9 +85,47 @@ impl Recording {
             }
         }
         self.frame_numbers = Some(numbers);
+        if self.recovery.damage.is_empty() {
+            self.check_data_section()?;
+        }
         self.recovery.damage.sort_by_key(|d| d.offset);
         self.recovery.verified = true;
         self.refresh_recovery();
+        Ok(())
+    }
+
+    /// The whole data section against the CRC its DataEnd record holds: the
+    /// one check that covers the bytes no other does (the header, message
+    /// indexes, chunk header fields the frames do not depend on), so a whole
+    /// file with any damage at all is never called sound.
+    fn check_data_section(&mut self) -> Result<(), RecordingError> {
+        let Some((end, expected)) = self.data_crc.filter(|&(_, crc)| crc != 0) else {
+            return Ok(());
+        };
+        let mut file = open_file(&self.path)?;
+        let mut hasher = crc32fast::Hasher::new();
+        let mut buffer = vec![0u8; 1 << 20];
+        let mut left = end;
+        while left > 0 {
+            let n = (buffer.len() as u64).min(left) as usize;
+            std::io::Read::read_exact(&mut file, &mut buffer[..n]).map_err(|source| RecordingError::Io {
+                path: self.path.clone(),
+                action: "reading the recording",
+                source,
+            })?;
+            hasher.update(&buffer[..n]);
+            left -= n as u64;
+        }
+        if hasher.finalize() != expected {
+            self.recovery.damage.push(Damage {
+                offset: 0,
+                bytes: end,
+                reason: "the data section's checksum does not match: a byte that no other check covers \
+                         (a header or index field) is damaged; every frame kept passed its own chunk's checksum"
+                    .to_string(),
+                lost: Lost::Nothing,
+            });
+        }
         Ok(())
     }
 

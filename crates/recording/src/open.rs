@@ -44,6 +44,7 @@ impl Recording {
             frame_times_ns: Vec::new(),
             frame_numbers: None,
             cut: scan.problem.clone(),
+            data_crc: scan.data_crc,
             recovery: Recovery {
                 truncated: !scan.complete,
                 damaged: false,
@@ -279,18 +280,24 @@ fn choose_metadata(path: &Path, scan: &Scan) -> Result<Chosen, RecordingError> {
         .summary
         .as_ref()
         .is_some_and(|s| s.channels.iter().any(|c| c.topic == channels::TRACKER.topic));
+    // A metadata record under another name, in a file that is ours: its name is damaged.
+    let misnamed = scan.metadata.iter().any(|m| m.name != METADATA_NAME);
     let reason = match first_problem {
         Some((offset, _, reason)) => Some(format!("at byte {offset}: {reason}")),
         // A file cut before its metadata was written is not damaged: it
         // is not a recording yet.
-        None if (header_says || indexed || our_channels) && (indexed || !scan.damage.is_empty()) => Some(
-            scan.damage
-                .iter()
-                .find(|d| d.reason.contains("metadata"))
-                .or(scan.damage.first())
-                .map(|d| format!("at byte {}: {}", d.offset, d.reason))
-                .unwrap_or_else(|| "it is missing".to_string()),
-        ),
+        None if (header_says || indexed || our_channels)
+            && (indexed || misnamed || !scan.damage.is_empty()) =>
+        {
+            Some(
+                scan.damage
+                    .iter()
+                    .find(|d| d.reason.contains("metadata"))
+                    .or(scan.damage.first())
+                    .map(|d| format!("at byte {}: {}", d.offset, d.reason))
+                    .unwrap_or_else(|| "it is missing".to_string()),
+            )
+        }
         None => None,
     };
     match reason {

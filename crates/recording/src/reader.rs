@@ -64,6 +64,8 @@ pub struct Recovery {
 /// Where a recovered chunk ends in the file and which frames it holds.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct ChunkSpan {
+    /// Offset of the chunk record's first byte.
+    pub start_byte: u64,
     /// Offset just past the chunk record.
     pub end_byte: u64,
     pub first_position: usize,
@@ -124,6 +126,8 @@ pub struct Recording {
     pub(crate) frame_numbers: Option<Vec<u64>>,
     /// Why the file ends early, if it does (a cut).
     pub(crate) cut: Option<String>,
+    /// The DataEnd record's offset and its CRC of every byte before it.
+    pub(crate) data_crc: Option<(u64, u32)>,
     pub(crate) recovery: Recovery,
 }
 
@@ -158,6 +162,7 @@ impl Recording {
             .iter()
             .zip(self.chunk_first_frame.windows(2))
             .map(|(chunk, first)| ChunkSpan {
+                start_byte: chunk.offset,
                 end_byte: chunk.records_offset + chunk.records_len,
                 first_position: first[0],
                 frames: first[1] - first[0],

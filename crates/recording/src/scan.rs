@@ -110,6 +110,9 @@ pub struct Scan {
     pub problem: Option<String>,
     /// Stretches that could not be used, in file order.
     pub damage: Vec<Damage>,
+    /// Where the DataEnd record is, and the CRC it holds of every byte
+    /// before it (0: not computed).
+    pub data_crc: Option<(u64, u32)>,
 }
 
 /// Scans the file at `path`.
@@ -357,7 +360,10 @@ impl Walk {
         }
         let body = self.src.read_vec(at + 9, length)?;
         match mcap::parse_record(op::HEADER, &body) {
-            Ok(Record::Header(header)) => Ok(Some(header.library)),
+            Ok(Record::Header(header)) if body.len() == 8 + header.profile.len() + header.library.len() => {
+                Ok(Some(header.library))
+            }
+            Ok(Record::Header(_)) => Err("its length does not match its contents".to_string()),
             Ok(_) => Err("not a header".to_string()),
             Err(e) => Err(e.to_string()),
         }
@@ -545,7 +551,7 @@ impl Walk {
             });
         };
         let damaged =
-            |reason: String| format!("the record at byte {at} (opcode {opcode:#04x}) is damaged: {reason}");
+            |reason: String| format!("the {} at byte {at} is damaged: {reason}", record_name(opcode));
         match opcode {
             op::HEADER if at == 8 => {
                 self.scan.library = self.read_header(at).map_err(damaged)?;
@@ -559,6 +565,11 @@ impl Walk {
                 let Ok(Record::MessageIndex(index)) = mcap::parse_record(opcode, &body) else {
                     return Err(damaged("not a message index".to_string()));
                 };
+                // Whole: a shortened length that still parses would put the
+                // next record in the middle of this one.
+                if body.len() != 2 + 4 + 16 * index.records.len() {
+                    return Err(damaged("its length does not match its entries".to_string()));
+                }
                 let Some(chunk) = self.scan.chunks.last_mut().filter(|c| c.end() <= at) else {
                     return Err(damaged("a message index before any chunk".to_string()));
                 };
@@ -582,6 +593,9 @@ impl Walk {
             op::METADATA => {
                 let body = self.small_body(body_at, length).map_err(damaged)?;
                 match mcap::parse_record(opcode, &body) {
+                    Ok(Record::Metadata(metadata)) if body.len() != metadata_len(&metadata) => {
+                        return Err(damaged("its length does not match its contents".to_string()))
+                    }
                     Ok(Record::Metadata(metadata)) => self.scan.metadata.push(MetadataEntry {
                         offset: at,
                         bytes: 9 + length,
@@ -595,7 +609,10 @@ impl Walk {
             op::ATTACHMENT => {}
             // Four bytes of CRC, and (in a whole file) just before the summary.
             op::DATA_END if length == 4 && (end == self.data_end || self.scan.summary.is_none()) => {
-                return Ok(Step::DataEnd(end))
+                let mut crc = [0u8; 4];
+                self.src.read_at(body_at, &mut crc).map_err(damaged)?;
+                self.scan.data_crc = Some((at, u32::from_le_bytes(crc)));
+                return Ok(Step::DataEnd(end));
             }
             _ => {
                 return Err(damaged(
@@ -690,7 +707,9 @@ impl Walk {
     /// record starts.
     fn next_known_offset(&self, from: u64) -> Option<u64> {
         let summary = self.scan.summary.as_ref()?;
-        let chunks = summary.chunk_indexes.iter().map(|c| c.chunk_start_offset);
+        let chunks = summary.chunk_indexes.iter().flat_map(|c| {
+            std::iter::once(c.chunk_start_offset).chain(c.message_index_offsets.values().copied())
+        });
         let metadata = summary.metadata_indexes.iter().map(|m| m.offset);
         // The DataEnd record (13 bytes) sits just before the summary.
         let data_end = summary.data_end.checked_sub(13);
@@ -748,7 +767,26 @@ impl Walk {
             .map(|c| c.id);
         for index in &summary.chunk_indexes {
             let at = index.chunk_start_offset;
-            if self.scan.chunks.iter().any(|c| c.offset == at) || self.covers(at) {
+            if let Some(found) = self.scan.chunks.iter().find(|c| c.offset == at) {
+                // The header is read without a checksum: it must agree with the index.
+                let agrees = found.records_len == index.compressed_size
+                    && found.uncompressed_len == index.uncompressed_size
+                    && found.compression == index.compression
+                    && found.message_start_ns == index.message_start_time
+                    && found.message_end_ns == index.message_end_time;
+                if !agrees {
+                    self.scan.damage.push(Damage {
+                        offset: at,
+                        bytes: found.records_offset - found.offset,
+                        reason: format!(
+                            "the header of the chunk at byte {at} disagrees with the summary's index"
+                        ),
+                        lost: Lost::Nothing,
+                    });
+                }
+                continue;
+            }
+            if self.scan.chunks.iter().any(|c| c.offset < at && at < c.end()) {
                 continue;
             }
             let from_header = self.read_head(at).filter(|head| {
@@ -756,6 +794,7 @@ impl Walk {
                     && head.uncompressed_len == index.uncompressed_size
                     && head.compression == index.compression
             });
+            let header_damaged = from_header.is_none();
             let mut chunk = match from_header {
                 Some(head) => head.entry(at, head.records_len),
                 None => {
@@ -789,7 +828,20 @@ impl Walk {
                 continue;
             }
             chunk.confirmed = true;
-            self.covered.push((at, chunk.end()));
+            if header_damaged {
+                self.scan.damage.push(Damage {
+                    offset: at,
+                    bytes: chunk.records_offset - at,
+                    reason: format!(
+                        "the header of the chunk at byte {at} is damaged; the summary's index and the chunk's checksum recovered it"
+                    ),
+                    lost: Lost::Nothing,
+                });
+            }
+            // Whatever the walk read over this chunk was not records: damage.
+            let (start, end) = (at, chunk.end());
+            self.covered.retain(|&(s, e)| !(s < end && e > start));
+            self.covered.push((start, end));
             self.scan.chunks.push(chunk);
         }
         self.scan.chunks.sort_by_key(|c| c.offset);
@@ -806,11 +858,6 @@ impl Walk {
             }
         }
         self.scan.chunks = kept;
-    }
-
-    /// Whether a record read whole covers the byte `at`.
-    fn covers(&self, at: u64) -> bool {
-        self.covered.iter().any(|&(start, end)| start <= at && at < end)
     }
 
     /// Frames in an indexed chunk, from its image channel's message index.
@@ -835,7 +882,20 @@ impl Walk {
             return;
         };
         for index in &summary.metadata_indexes {
-            if self.scan.metadata.iter().any(|m| m.offset == index.offset) {
+            if let Some(found) = self.scan.metadata.iter().find(|m| m.offset == index.offset) {
+                if found.name != index.name {
+                    self.scan.damage.push(Damage {
+                        offset: index.offset,
+                        bytes: index.length,
+                        reason: format!(
+                            "the metadata record `{}` at byte {} is damaged (its name reads `{}`)",
+                            index.name,
+                            index.offset,
+                            found.name.escape_debug()
+                        ),
+                        lost: Lost::Nothing,
+                    });
+                }
                 continue;
             }
             let mut opcode = [0u8; 1];
@@ -846,7 +906,11 @@ impl Walk {
             } else {
                 Err(String::new())
             };
-            let found = self.scan.metadata.iter().any(|m| m.offset == index.offset);
+            let found = self
+                .scan
+                .metadata
+                .iter()
+                .any(|m| m.offset == index.offset && m.name == index.name);
             match read {
                 Ok(Step::Next(end)) if found => self.covered.push((index.offset, end)),
                 _ => self.failures.push((
@@ -923,6 +987,24 @@ impl Walk {
         damage.sort_by_key(|d| d.offset);
         self.scan.damage = damage;
     }
+}
+
+/// What a record of `opcode` is, in words.
+fn record_name(opcode: u8) -> String {
+    match opcode {
+        op::HEADER => "header".to_string(),
+        op::CHUNK => "chunk".to_string(),
+        op::MESSAGE_INDEX => "message index".to_string(),
+        op::METADATA => "metadata record".to_string(),
+        op::DATA_END => "end of the data section".to_string(),
+        _ => format!("record (opcode {opcode:#04x})"),
+    }
+}
+
+/// The body length a metadata record of these contents has.
+fn metadata_len(metadata: &mcap::records::Metadata) -> usize {
+    let pairs: usize = metadata.metadata.iter().map(|(k, v)| 8 + k.len() + v.len()).sum();
+    4 + metadata.name.len() + 4 + pairs
 }
 
 /// The records of a summary section: channels, schemas, chunk and metadata
