@@ -1093,7 +1093,9 @@ pub fn reconstruct_file(
     corrections: &Corrections,
     progress: &(dyn Fn(u64) + Sync),
 ) -> Result<Reconstruction, ReconstructError> {
-    let recording = Recording::open(path)?;
+    // Verified: a damaged chunk costs its own frames (missing, as dropped
+    // frames are), not the whole reconstruction.
+    let recording = Recording::open_verified(path)?;
     reconstruct(&recording, params, corrections, progress)
 }
 

@@ -27,6 +27,10 @@ const TRAIL = 15;
 
 window.addEventListener('error', (e) => S.errors.push(String(e.message)));
 window.addEventListener('unhandledrejection', (e) => S.errors.push(String(e.reason)));
+{
+  const original = console.error.bind(console);
+  console.error = (...args) => { S.errors.push(args.map(String).join(' ')); original(...args); };
+}
 
 function status(text) { $('status').textContent = text; }
 
@@ -542,9 +546,12 @@ async function main() {
   setupKeys();
   window.addEventListener('resize', () => { if (S.run) drawTimeline(); });
   try {
+    const query = new URLSearchParams(location.search);
+    // `?frame=N` opens at frame position N (a link to a frame to look at).
+    if (query.has('frame')) S.k = Math.max(0, parseInt(query.get('frame'), 10) || 0);
     await loadRun();
     status('ready');
-    if (new URLSearchParams(location.search).has('selftest')) await selftest();
+    if (query.has('selftest')) await selftest();
     else loadMosaic();
   } catch (e) {
     status(`cannot load the run: ${e.message}`);
