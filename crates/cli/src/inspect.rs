@@ -1,6 +1,8 @@
 //! `walkertrack inspect FILE...`: what a recording holds, whether it was cut
-//! off and how much of it was recovered, as text or `--json`. One file that
-//! cannot be read does not stop the others; it sets the exit code.
+//! off or damaged and how much of it was recovered, as text or `--json`.
+//! Every chunk is read and checked against its CRC (a pass over the file), so
+//! "complete" is said only of a file that is whole and undamaged. One file
+//! that cannot be read does not stop the others; it sets the exit code.
 
 use std::path::PathBuf;
 
@@ -23,7 +25,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     let mut inspections = Vec::new();
     let mut failures = 0;
     for path in &args.files {
-        match Recording::open(path) {
+        match Recording::open_verified(path) {
             Ok(recording) => inspections.push(Inspection::of(&recording)),
             Err(e) => {
                 eprintln!("walkertrack: error: {e}");
@@ -97,8 +99,20 @@ fn describe(i: &Inspection) -> String {
             "  CUT OFF: recovered {} frames in {} chunks, {} of {} bytes\n",
             i.recovered_frames, i.recovered_chunks, i.recovered_bytes, i.file_bytes
         );
-    } else {
-        text += "  complete\n";
+    }
+    if i.damaged {
+        text += &format!(
+            "  DAMAGED: recovered {} frames in {} chunks; `walkertrack recover` writes a clean copy\n",
+            i.recovered_frames, i.recovered_chunks
+        );
+        for line in crate::recover::describe_damaged(&i.damaged_frames) {
+            text += &format!("    lost {line}\n");
+        }
+    }
+    if i.complete {
+        text += "  complete (every chunk checked)\n";
+    } else if !i.verified && !i.truncated && !i.damaged {
+        text += "  whole (chunks not checked)\n";
     }
     if let Some(problem) = &i.problem {
         text += &format!("  note: {problem}\n");

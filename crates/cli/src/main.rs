@@ -7,6 +7,7 @@ mod demo;
 mod inspect;
 mod output;
 mod reconstruct;
+mod recover;
 mod report;
 mod review;
 mod robot;
@@ -48,6 +49,8 @@ enum Command {
     Report(report::Args),
     /// Describe recordings: frames, rate, channels, calibration, gaps, and what a cut-off file still holds.
     Inspect(inspect::Args),
+    /// Write a clean, whole recording from what a cut or damaged one still holds.
+    Recover(recover::Args),
     /// The real-time loop on the robot (or, with --hil, with the firmware in simavr), recorded.
     Robot(robot::Args),
     /// Measure the robot: wheel radius and separation, UMBmark, metres per pixel, camera offset.
@@ -94,6 +97,7 @@ fn main() -> ExitCode {
         Command::Validate(args) => validate::run(&args),
         Command::Simulate(args) => simulate::run(&args),
         Command::Inspect(args) => inspect::run(&args),
+        Command::Recover(args) => recover::run(&args),
         Command::Robot(args) => robot::run(&args),
         Command::Calibrate(args) => calibrate::run(&args),
         Command::Analyze(args) => analyze::run(&args),

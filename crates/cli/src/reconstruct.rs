@@ -155,13 +155,25 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     // pass needs it; a video (which ffmpeg reads only in order) is
     // imported into a recording first.
     let (store, input_path): (Box<dyn reconstruct::FrameStore>, PathBuf) = if is_recording {
-        let recording = recording::Recording::open(&args.input)?;
+        // Verified: a damaged chunk is skipped (its frames missing, as
+        // dropped ones are), not a reason to reconstruct nothing.
+        let recording = recording::Recording::open_verified(&args.input)?;
         if recording.recovery().truncated {
             eprintln!(
                 "walkertrack: note: {} was cut off; using the {} frames recovered",
                 args.input.display(),
                 recording.frame_count()
             );
+        }
+        if recording.recovery().damaged {
+            eprintln!(
+                "walkertrack: note: {} is damaged; reconstructing the {} frames that are sound",
+                args.input.display(),
+                recording.frame_count()
+            );
+            for line in crate::recover::describe_damaged(&recording.damaged_frames()) {
+                eprintln!("walkertrack: note: skipped {line}");
+            }
         }
         (Box::new(recording), args.input.clone())
     } else if args.input.is_dir() {
