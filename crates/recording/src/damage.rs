@@ -67,6 +67,19 @@ impl Recording {
         for (chunk, result) in chunks.into_iter().zip(results) {
             match result {
                 Ok(contents) => {
+                    if chunk.uncompressed_crc == 0 {
+                        // walkertrack always writes one: a zero is damage
+                        // that leaves the contents unchecked, kept but said.
+                        self.recovery.damage.push(Damage {
+                            offset: chunk.offset,
+                            bytes: chunk.records_offset - chunk.offset,
+                            reason: format!(
+                                "the chunk at byte {} has no checksum: its frames are kept unchecked",
+                                chunk.offset
+                            ),
+                            lost: Lost::Nothing,
+                        });
+                    }
                     if let Some(messages) = image_id.and_then(|id| contents.messages.get(&id)) {
                         numbers.extend(messages.iter().map(|&(_, sequence)| u64::from(sequence)));
                     }
