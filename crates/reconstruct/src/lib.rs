@@ -13,7 +13,8 @@
 //!   on the ground with the first position as origin (DESIGN.md §4), and
 //!   the judgement of doubtful frames.
 //! - `metrics`: errors against the simulator's truth; `output`: the files;
-//!   `mosaic`: the frames pasted into one image of the floor.
+//!   `mosaic`: the frames pasted into one image of the floor; `rerun`: a
+//!   reconstruction again after new corrections, only where they reach.
 
 pub mod corrections;
 pub mod detect;
@@ -27,6 +28,7 @@ pub mod motion;
 pub mod output;
 pub mod pipeline;
 pub mod refine;
+pub mod rerun;
 pub mod wheel_odometry;
 
 pub use corrections::{Correction, Corrections};

@@ -241,6 +241,7 @@ pub struct Reconstruction {
 }
 
 /// Per frame, what the parallel pass measures.
+#[derive(Clone)]
 struct Measured {
     frame: u64,
     mid_time_s: f64,
@@ -279,6 +280,26 @@ impl CameraPass {
 
     pub fn camera_model(&self) -> &CameraModel {
         &self.camera_model
+    }
+
+    /// The pass of positions `first..=last` alone (poses still relative to
+    /// the whole run's first frame), for re-running part of a run
+    /// (`rerun`).
+    pub fn window(&self, first: usize, last: usize) -> CameraPass {
+        let last = last.min(self.measured.len().saturating_sub(1));
+        let range = first.min(last)..last + 1;
+        CameraPass {
+            measured: self.measured[range.clone()].to_vec(),
+            kept: self.kept.as_ref().map(|k| Kept {
+                pixels: k.pixels[range.clone()].to_vec(),
+                levels: k.levels[range.clone()].to_vec(),
+            }),
+            level: self.level,
+            ro: self.ro.as_ref().map(|ro| ro[range.clone()].to_vec()),
+            mvo_poses: self.mvo_poses[range.clone()].to_vec(),
+            fused: self.fused[range].to_vec(),
+            camera_model: self.camera_model,
+        }
     }
 }
 

@@ -4,9 +4,10 @@
 //! A re-run reconstructs with the corrections on the camera trajectory
 //! already computed ([`reconstruct::camera_pass`], kept in memory): visual
 //! odometry, the expensive pass, runs at most once a session (at the start
-//! when the review reconstructs, else at the first re-run); only the walker
-//! is looked for again. The folder's files are rewritten and the page's
-//! view replaced.
+//! when the review reconstructs, else at the first re-run). Once a whole
+//! reconstruction is in memory, a re-run recomputes only the frames the
+//! changed corrections reach ([`reconstruct::rerun`]). The folder's files
+//! are rewritten and the page's view replaced.
 
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex, MutexGuard, RwLock};
@@ -14,7 +15,7 @@ use std::time::Instant;
 
 use geometry::Vec2;
 use reconstruct::mosaic::{self, Mosaic, MosaicParams};
-use reconstruct::{output, CameraPass, Correction, Reconstruction};
+use reconstruct::{output, CameraPass, Correction, Corrections, Reconstruction};
 use serde::Serialize;
 
 use crate::edits::Edits;
@@ -33,6 +34,9 @@ pub struct Rerun {
     /// Whether the camera pass had to be computed first (the first re-run
     /// of a folder opened from its files).
     pub camera_pass_computed: bool,
+    /// Frames reconstructed again (all of them when no earlier
+    /// reconstruction was in memory, or the change reached everywhere).
+    pub recomputed_frames: usize,
     pub doubtful_frames: usize,
     pub missing_frames: usize,
     pub corrected_frames: usize,
@@ -53,6 +57,8 @@ pub struct Session {
     run: RwLock<Arc<RunView>>,
     edits: Mutex<Edits>,
     pass: Mutex<Option<Arc<CameraPass>>>,
+    /// The last whole reconstruction and the corrections it was made with.
+    last: Mutex<Option<(Arc<Reconstruction>, Corrections)>>,
     rerun: Mutex<()>,
     mosaic: Mutex<Option<Arc<MosaicImage>>>,
     mosaic_params: MosaicParams,
@@ -90,7 +96,7 @@ impl Session {
                 ),
             });
         }
-        Ok(Self::assemble(dir, source, store, run, edits, None))
+        Ok(Self::assemble(dir, source, store, run, edits, None, None))
     }
 
     /// Reconstructs `source` into `dir` (which the caller prepared) with the
@@ -109,6 +115,7 @@ impl Session {
         output::write_all(&r, dir, "walker")?;
         source.save(dir)?;
         let run = RunView::from_reconstruction(&r);
+        let last = Some((Arc::new(r), corrections));
         Ok(Self::assemble(
             dir,
             source,
@@ -116,6 +123,7 @@ impl Session {
             run,
             edits,
             Some(Arc::new(pass)),
+            last,
         ))
     }
 
@@ -126,6 +134,7 @@ impl Session {
         run: RunView,
         edits: Edits,
         pass: Option<Arc<CameraPass>>,
+        last: Option<(Arc<Reconstruction>, Corrections)>,
     ) -> Self {
         Self {
             dir: dir.to_path_buf(),
@@ -135,6 +144,7 @@ impl Session {
             run: RwLock::new(Arc::new(run)),
             edits: Mutex::new(edits),
             pass: Mutex::new(pass),
+            last: Mutex::new(last),
             rerun: Mutex::new(()),
             mosaic: Mutex::new(None),
             mosaic_params: MosaicParams::default(),
@@ -242,20 +252,41 @@ impl Session {
                 pass
             }
         };
-        let r = reconstruct::reconstruct_with(
-            self.store.as_ref(),
-            &pass,
-            &self.source.params,
-            &corrections,
-            &|_| {},
-        )?;
+        let last = lock(&self.last).clone();
+        let (r, recomputed) = match last {
+            Some((previous, before)) => {
+                let done = reconstruct::rerun::rerun(
+                    self.store.as_ref(),
+                    &pass,
+                    &self.source.params,
+                    &previous,
+                    &before,
+                    &corrections,
+                    &|_| {},
+                )?;
+                (done.reconstruction, done.recomputed_frames)
+            }
+            None => {
+                let r = reconstruct::reconstruct_with(
+                    self.store.as_ref(),
+                    &pass,
+                    &self.source.params,
+                    &corrections,
+                    &|_| {},
+                )?;
+                let n = r.frames.len();
+                (r, n)
+            }
+        };
         output::write_all(&r, &self.dir, "walker")?;
         let view = Arc::new(RunView::from_reconstruction(&r));
         *self.run.write().unwrap_or_else(|p| p.into_inner()) = Arc::clone(&view);
         if let Some(image) = lock(&self.mosaic).clone() {
             self.write_mosaic_file(&image.floor, &view)?;
         }
-        Ok(summary_of(&r, start.elapsed().as_secs_f64(), computed))
+        let rerun = summary_of(&r, start.elapsed().as_secs_f64(), computed, recomputed);
+        *lock(&self.last) = Some((Arc::new(r), corrections));
+        Ok(rerun)
     }
 
     /// The floor's mosaic (made on first use, `mosaic.png` written then).
@@ -290,10 +321,11 @@ impl Session {
     }
 }
 
-fn summary_of(r: &Reconstruction, seconds: f64, computed: bool) -> Rerun {
+fn summary_of(r: &Reconstruction, seconds: f64, computed: bool, recomputed: usize) -> Rerun {
     Rerun {
         seconds,
         camera_pass_computed: computed,
+        recomputed_frames: recomputed,
         doubtful_frames: r.summary.doubtful_frames,
         missing_frames: r.summary.missing_frames,
         corrected_frames: r.summary.corrected_frames,

@@ -252,3 +252,52 @@ fn a_correction_at_frame_zero_brings_a_misdetected_run_back_to_the_truth() {
         "on the ground, against the truth: {walker}"
     );
 }
+
+/// A re-run after one local correction recomputes a window of the run, and
+/// gives what reconstructing the whole run with that correction gives.
+#[test]
+fn a_local_rerun_recomputes_a_window_and_matches_a_whole_one() {
+    let recording = common::record("window", 2, 40.0);
+    let session = common::session("window", &recording, ReconstructParams::default());
+    let n = session.frame_count();
+    let k = n / 2;
+    let at = session.run().frames[k].pixel.expect("a walker in the middle");
+    let moved = geometry::Vec2::new(at.x + 1.5, at.y - 1.0);
+    session.correct(k, Some(Correction::At(moved))).unwrap();
+    let rerun = session.rerun().unwrap();
+    assert!(
+        rerun.recomputed_frames < n * 3 / 4,
+        "recomputed {} of {n} frames",
+        rerun.recomputed_frames
+    );
+    let corrections = Corrections::load(&session.dir().join("corrections.csv")).unwrap();
+    let store = recording::Recording::open(&recording).unwrap();
+    let whole =
+        reconstruct::reconstruct(&store, &ReconstructParams::default(), &corrections, &|_| {}).unwrap();
+    let part = session.run();
+    let mut differ = 0;
+    for (p, w) in part.frames.iter().zip(&whole.frames) {
+        let alike = p.flag == w.flag
+            && match (p.pixel, w.walker_px) {
+                (Some(a), Some(b)) => a.distance(b) < 0.05,
+                (a, b) => a.is_none() && b.is_none(),
+            };
+        differ += usize::from(!alike);
+    }
+    eprintln!(
+        "re-run: {} of {n} frames recomputed in {:.2} s; {differ} differ from the whole re-run",
+        rerun.recomputed_frames, rerun.seconds
+    );
+    assert!(
+        differ * 200 <= n,
+        "{differ} of {n} frames differ from the whole re-run"
+    );
+    assert_eq!(part.frames[k].flag, reconstruct::WalkerFlag::Corrected);
+    let ate = |s: &serde_json::Value| s["walker"]["ate_m"].as_f64().unwrap();
+    let whole_ate = whole.summary.walker.unwrap().ate_m;
+    assert!(
+        (ate(&part.summary) - whole_ate).abs() < 2e-5,
+        "{} vs {whole_ate}",
+        ate(&part.summary)
+    );
+}
