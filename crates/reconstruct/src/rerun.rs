@@ -223,7 +223,7 @@ fn finish(r: &mut Reconstruction, previous: &Reconstruction) {
             if let Some(shift) = r.frames[new].truth_walker_m {
                 for f in &mut r.frames {
                     if let Some(t) = f.truth_walker_m.as_mut() {
-                        *t = *t - shift;
+                        *t -= shift;
                     }
                 }
             }
