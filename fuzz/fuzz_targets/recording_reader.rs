@@ -29,9 +29,10 @@ fuzz_target!(|data: &[u8]| {
             let _ = recording::Inspection::of(&recording);
             let _ = recording.damaged_frames();
             if let Ok(frames) = recording.frames() {
+                // Errors are fine (a chunk without a checksum is kept
+                // unchecked); a panic is not.
                 for frame in frames.take(1000) {
-                    // Verified: no frame may fail to read.
-                    assert!(frame.is_ok(), "a verified frame failed: {frame:?}");
+                    let _ = frame;
                 }
             }
         }

@@ -10,6 +10,8 @@
 //! - `read_random`: frames by random position, a chunk decompressed each time
 //!   (the worst case of random access).
 //! - `open`: opening a 300-frame recording (scanning it, no frame decompressed).
+//! - `verify`: opening it and reading every chunk whole against its CRC (and
+//!   the data section's CRC), as `inspect`, `reconstruct` and `recover` do.
 
 use std::path::PathBuf;
 
@@ -192,4 +194,12 @@ fn read_random(bencher: Bencher) {
 fn open(bencher: Bencher) {
     let path = recorded("open.mcap");
     bencher.bench_local(|| black_box(Recording::open(&path).expect("open").frame_count()));
+}
+
+#[divan::bench(sample_count = 10, sample_size = 1)]
+fn verify(bencher: Bencher) {
+    let path = recorded("verify.mcap");
+    bencher
+        .counter(ItemsCount::new(FRAMES))
+        .bench_local(|| black_box(Recording::open_verified(&path).expect("verify").frame_count()));
 }

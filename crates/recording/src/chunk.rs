@@ -103,7 +103,15 @@ impl ChunkDecoder {
             "" => std::mem::swap(&mut self.records, &mut self.compressed),
             "zstd" => {
                 self.records.clear();
-                self.records.reserve(chunk.uncompressed_len as usize);
+                // Checked: a damaged size must be an error, not an abort.
+                self.records
+                    .try_reserve_exact(chunk.uncompressed_len as usize)
+                    .map_err(|_| {
+                        format!(
+                            "{} bytes uncompressed cannot be allocated",
+                            chunk.uncompressed_len
+                        )
+                    })?;
                 let zstd = match &mut self.zstd {
                     Some(zstd) => zstd,
                     None => self
@@ -191,9 +199,7 @@ impl<'a> Iterator for RecordIter<'a> {
             Ok((opcode, body, end)) => {
                 self.at = end;
                 match opcode {
-                    op::SCHEMA | op::CHANNEL | op::MESSAGE => {
-                        mcap::parse_record(opcode, body).map_err(|e| e.to_string())
-                    }
+                    op::SCHEMA | op::CHANNEL | op::MESSAGE => parse_record(opcode, body),
                     _ => Ok(Record::Unknown {
                         opcode,
                         data: std::borrow::Cow::Borrowed(body),
@@ -204,6 +210,109 @@ impl<'a> Iterator for RecordIter<'a> {
                 self.at = self.bytes.len();
                 Err(message)
             }
+        })
+    }
+}
+
+/// `mcap::parse_record`, after checking that every length inside the body
+/// (strings, maps, arrays) fits in it. The parser reserves a string's
+/// claimed length before reading it, so a damaged length of 2 GB in a
+/// 100-byte record would otherwise allocate 2 GB (or abort).
+pub fn parse_record(opcode: u8, body: &[u8]) -> Result<Record<'_>, String> {
+    lengths_fit(opcode, body).map_err(|what| format!("a {what} runs past the end of its record"))?;
+    mcap::parse_record(opcode, body).map_err(|e| e.to_string())
+}
+
+/// Walks the layout of the record kinds walkertrack parses; `Err` names the
+/// field whose length does not fit.
+fn lengths_fit(opcode: u8, body: &[u8]) -> Result<(), &'static str> {
+    let mut at = Fields { body, at: 0 };
+    match opcode {
+        op::HEADER => {
+            at.string()?;
+            at.string()?;
+        }
+        op::SCHEMA => {
+            at.skip(2)?;
+            at.string()?;
+            at.string()?;
+            at.string()?; // the data: u32 length + bytes, as a string is
+        }
+        op::CHANNEL => {
+            at.skip(4)?;
+            at.string()?;
+            at.string()?;
+            at.string_map()?;
+        }
+        op::METADATA => {
+            at.string()?;
+            at.string_map()?;
+        }
+        op::METADATA_INDEX => {
+            at.skip(16)?;
+            at.string()?;
+        }
+        op::CHUNK_INDEX => {
+            at.skip(32)?;
+            at.sized(|_| Ok(()))?; // message index offsets
+            at.skip(8)?;
+            at.string()?;
+        }
+        // Fixed fields, or arrays read entry by entry without reserving.
+        _ => {}
+    }
+    Ok(())
+}
+
+/// A cursor over a record body that checks each length prefix.
+struct Fields<'a> {
+    body: &'a [u8],
+    at: usize,
+}
+
+impl Fields<'_> {
+    fn skip(&mut self, n: usize) -> Result<(), &'static str> {
+        self.at = self
+            .at
+            .checked_add(n)
+            .filter(|&end| end <= self.body.len())
+            .ok_or("field")?;
+        Ok(())
+    }
+
+    fn u32(&mut self) -> Result<usize, &'static str> {
+        let bytes = self.body.get(self.at..self.at + 4).ok_or("length")?;
+        self.at += 4;
+        Ok(u32::from_le_bytes(bytes.try_into().map_err(|_| "length")?) as usize)
+    }
+
+    fn string(&mut self) -> Result<(), &'static str> {
+        let len = self.u32()?;
+        self.skip(len).map_err(|_| "string")
+    }
+
+    /// A u32 byte length, then `inside` over exactly those bytes.
+    fn sized(
+        &mut self,
+        inside: impl FnOnce(&mut Fields<'_>) -> Result<(), &'static str>,
+    ) -> Result<(), &'static str> {
+        let len = self.u32()?;
+        let start = self.at;
+        self.skip(len).map_err(|_| "map")?;
+        let mut inner = Fields {
+            body: &self.body[start..start + len],
+            at: 0,
+        };
+        inside(&mut inner)
+    }
+
+    fn string_map(&mut self) -> Result<(), &'static str> {
+        self.sized(|map| {
+            while map.at < map.body.len() {
+                map.string()?;
+                map.string()?;
+            }
+            Ok(())
         })
     }
 }

@@ -30,7 +30,7 @@ use std::path::Path;
 use mcap::records::{op, Record};
 
 use crate::channels::METADATA_NAME;
-use crate::chunk::{ChunkDecoder, ChunkEntry, SchemaData, MAX_CHUNK_BYTES};
+use crate::chunk::{parse_record, ChunkDecoder, ChunkEntry, SchemaData, MAX_CHUNK_BYTES};
 use crate::RecordingError;
 
 /// The eight bytes every MCAP file starts (and, complete, ends) with.
@@ -359,13 +359,13 @@ impl Walk {
             return Err(format!("a header of {length} bytes"));
         }
         let body = self.src.read_vec(at + 9, length)?;
-        match mcap::parse_record(op::HEADER, &body) {
+        match parse_record(op::HEADER, &body) {
             Ok(Record::Header(header)) if body.len() == 8 + header.profile.len() + header.library.len() => {
                 Ok(Some(header.library))
             }
             Ok(Record::Header(_)) => Err("its length does not match its contents".to_string()),
             Ok(_) => Err("not a header".to_string()),
-            Err(e) => Err(e.to_string()),
+            Err(e) => Err(e),
         }
     }
 
@@ -562,7 +562,7 @@ impl Walk {
             }
             op::MESSAGE_INDEX => {
                 let body = self.small_body(body_at, length).map_err(damaged)?;
-                let Ok(Record::MessageIndex(index)) = mcap::parse_record(opcode, &body) else {
+                let Ok(Record::MessageIndex(index)) = parse_record(opcode, &body) else {
                     return Err(damaged("not a message index".to_string()));
                 };
                 // Whole: a shortened length that still parses would put the
@@ -592,7 +592,7 @@ impl Walk {
             }
             op::METADATA => {
                 let body = self.small_body(body_at, length).map_err(damaged)?;
-                match mcap::parse_record(opcode, &body) {
+                match parse_record(opcode, &body) {
                     Ok(Record::Metadata(metadata)) if body.len() != metadata_len(&metadata) => {
                         return Err(damaged("its length does not match its contents".to_string()))
                     }
@@ -603,7 +603,7 @@ impl Walk {
                         map: metadata.metadata,
                     }),
                     Ok(_) => return Err(damaged("not a metadata record".to_string())),
-                    Err(e) => return Err(damaged(e.to_string())),
+                    Err(e) => return Err(damaged(e)),
                 }
             }
             op::ATTACHMENT => {}
@@ -870,7 +870,7 @@ impl Walk {
             return None;
         }
         let body = self.src.read_vec(at + 9, length).ok()?;
-        match mcap::parse_record(op::MESSAGE_INDEX, &body) {
+        match parse_record(op::MESSAGE_INDEX, &body) {
             Ok(Record::MessageIndex(index)) if index.channel_id == image_id => Some(index.records.len()),
             _ => None,
         }
@@ -1024,7 +1024,7 @@ fn parse_summary(bytes: &[u8]) -> Result<SummaryInfo, String> {
             .and_then(|b| Some(b..b.checked_add(length)?))
             .and_then(|range| bytes.get(range))
             .ok_or_else(|| format!("a record at offset {at} of the summary runs past its end"))?;
-        let parse = || mcap::parse_record(opcode, body).map_err(|e| format!("offset {at}: {e}"));
+        let parse = || parse_record(opcode, body).map_err(|e| format!("offset {at}: {e}"));
         match opcode {
             op::SCHEMA => {
                 if let Record::Schema { header, data } = parse()? {

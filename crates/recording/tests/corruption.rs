@@ -643,18 +643,21 @@ fn seeded_random_corruption_never_passes_damage_off_as_sound() {
         }
     }
     let mut table = String::from(
-        "| corruption | cases | opened | refused | frames of untouched chunks | recovered | of them from touched chunks | damaged reported sound |\n|---|---|---|---|---|---|---|---|\n",
+        "| corruption | cases | opened | refused | frames in the opened cases | of them in untouched chunks | recovered | of them from touched chunks | lost, each reported | damaged reported sound |\n|---|---|---|---|---|---|---|---|---|---|\n",
     );
+    let frames_written = written.len();
     let mut total = Tally::default();
     for (kind, t) in &tallies {
         table += &format!(
-            "| {kind:?} | {} | {} | {} | {} | {} | {} | {} |\n",
+            "| {kind:?} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
             t.cases,
             t.opened,
             t.refused,
+            t.opened * frames_written,
             t.undamaged_frames,
             t.recovered_frames,
             t.recovered_from_touched,
+            t.opened * frames_written - t.recovered_frames,
             t.reported_sound_when_damaged
         );
         total.cases += t.cases;
@@ -666,13 +669,15 @@ fn seeded_random_corruption_never_passes_damage_off_as_sound() {
         total.reported_sound_when_damaged += t.reported_sound_when_damaged;
     }
     table += &format!(
-        "| all | {} | {} | {} | {} | {} | {} | {} |\n",
+        "| all | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
         total.cases,
         total.opened,
         total.refused,
+        total.opened * frames_written,
         total.undamaged_frames,
         total.recovered_frames,
         total.recovered_from_touched,
+        total.opened * frames_written - total.recovered_frames,
         total.reported_sound_when_damaged
     );
     eprintln!("{table}");

@@ -123,6 +123,11 @@ fn the_reader_survives_mutated_seeds() {
     let seeds = seeds();
     assert!(seeds.len() >= 3, "the seed corpus is missing");
     let dir = scratch_dir("fuzz_loop");
+    // The seeds themselves first (one is what the fuzzer once found: a
+    // metadata string claiming 2.7 GB in a 7 kB file).
+    for seed in &seeds {
+        exercise(seed, &dir, true);
+    }
     let mut rng = ChaCha8Rng::seed_from_u64(0xf022);
     const ROUNDS: usize = 1500;
     for round in 0..ROUNDS {
