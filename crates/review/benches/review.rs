@@ -38,8 +38,15 @@ fn recording() -> PathBuf {
         let mut scenario = sim::Scenario::preset("atta").expect("preset");
         scenario.duration_s = 60.0;
         let params = experiment::tracker_params(&scenario, None).expect("params");
-        experiment::simulate(&scenario, &params, experiment::Start::Centre, Some(&dir), true, false)
-            .expect("simulation");
+        experiment::simulate(
+            &scenario,
+            &params,
+            experiment::Start::Centre,
+            Some(&dir),
+            true,
+            false,
+        )
+        .expect("simulation");
     }
     path
 }
@@ -110,9 +117,15 @@ fn rerun_one_correction(bencher: Bencher) {
     static TURN: AtomicUsize = AtomicUsize::new(0);
     let s = session();
     let k = s.frame_count() / 2;
-    let at = s.run().frames[k].pixel.unwrap_or(geometry::Vec2::new(255.5, 255.5));
+    let at = s.run().frames[k]
+        .pixel
+        .unwrap_or(geometry::Vec2::new(255.5, 255.5));
     bencher.bench(|| {
-        let shift = if TURN.fetch_add(1, Ordering::Relaxed) % 2 == 0 { 1.0 } else { -1.0 };
+        let shift = if TURN.fetch_add(1, Ordering::Relaxed) % 2 == 0 {
+            1.0
+        } else {
+            -1.0
+        };
         let moved = geometry::Vec2::new(at.x + shift, at.y);
         s.correct(k, Some(Correction::At(moved))).expect("correction");
         black_box(s.rerun().expect("re-run").recomputed_frames)

@@ -75,7 +75,11 @@ pub fn write_report(dir: &Path, mosaic_png: Option<&[u8]>) -> Result<Written, Re
         message: e.to_string(),
     })?;
     let trajectory_path = dir.join(output::TRAJECTORY_CSV);
-    let trajectories = analysis::io::read_trajectories(&trajectory_path)?;
+    let mut trajectories = analysis::io::read_trajectories(&trajectory_path)?;
+    // The plots' legends: the folder says which run it is.
+    for t in &mut trajectories {
+        t.name = "walker".to_string();
+    }
     let flags = frames_by_flag(&trajectory_path)?;
     let mut notes = Vec::new();
     let (report, analysed) = match analyse(dir, &trajectories, &trajectory_path) {

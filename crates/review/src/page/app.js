@@ -131,8 +131,25 @@ function loadFrame(k) {
   image.src = `/api/frame/${k}`;
 }
 
+// The canvas's pixels follow its size on the screen, so a zoomed frame is
+// drawn sharp; the zoom scales with it. A pixel or two of layout rounding
+// is not a new size.
+function sizeCanvas(canvas) {
+  const r = canvas.getBoundingClientRect();
+  const w = Math.round(r.width), h = Math.round(r.height);
+  if (w > 0 && h > 0 && (Math.abs(canvas.width - w) > 2 || Math.abs(canvas.height - h) > 2)) {
+    const ratio = w / canvas.width;
+    canvas.width = w;
+    canvas.height = h;
+    return ratio;
+  }
+  return 0;
+}
+
 function drawFrame() {
   const canvas = $('frame');
+  const ratio = S.run ? sizeCanvas(canvas) : 0;
+  if (ratio && S.zoom) { S.zoom.scale *= ratio; S.zoom.ox *= ratio; S.zoom.oy *= ratio; }
   const g = canvas.getContext('2d');
   g.setTransform(1, 0, 0, 1, 0, 0);
   g.fillStyle = '#111';
@@ -544,13 +561,19 @@ async function main() {
   setupTimeline();
   setupGround();
   setupKeys();
-  window.addEventListener('resize', () => { if (S.run) drawTimeline(); });
+  window.addEventListener('resize', () => { if (S.run) { drawFrame(); drawTimeline(); } });
   try {
     const query = new URLSearchParams(location.search);
     // `?frame=N` opens at frame position N (a link to a frame to look at).
     if (query.has('frame')) S.k = Math.max(0, parseInt(query.get('frame'), 10) || 0);
     await loadRun();
     status('ready');
+    // `?zoom=F` zooms on the walker of that frame.
+    const factor = parseFloat(query.get('zoom'));
+    const here = pixelOf(S.k);
+    if (factor > 0 && here) {
+      zoomAt({ x: S.zoom.ox + (here.u + 0.5) * S.zoom.scale, y: S.zoom.oy + (here.v + 0.5) * S.zoom.scale }, factor);
+    }
     if (query.has('selftest')) await selftest();
     else loadMosaic();
   } catch (e) {
