@@ -349,7 +349,7 @@ pub fn camera_pass(
         0 => rayon::current_num_threads(),
         n => n,
     };
-    let segments = segments(frames, threads);
+    let segments = segments(frames);
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
@@ -642,11 +642,19 @@ fn anchors(
     Ok(anchors)
 }
 
-/// Contiguous segments `(first, last)` (inclusive, sharing their ends), at
-/// least 60 frames each so a segment's first keyframe is worth making.
-fn segments(frames: usize, threads: usize) -> Vec<(usize, usize)> {
-    let count = threads.clamp(1, (frames / 60).max(1));
-    let last = frames - 1;
+/// Frames per segment of visual odometry, at least. Fixed rather than one
+/// segment per thread: each segment starts its own keyframe chain, so the
+/// segmentation decides the poses, and the output's bytes must not depend on
+/// `--threads`; a few hundred frames keep the stitches rare and still give
+/// every thread work on a long recording.
+const SEGMENT_FRAMES: usize = 300;
+
+/// Contiguous segments `(first, last)` (inclusive, sharing their ends),
+/// `SEGMENT_FRAMES` to twice that long (a shorter input is one segment),
+/// the same whatever the number of threads that runs them.
+fn segments(frames: usize) -> Vec<(usize, usize)> {
+    let last = frames.saturating_sub(1);
+    let count = (last / SEGMENT_FRAMES).max(1);
     (0..count)
         .map(|i| (i * last / count, ((i + 1) * last / count).max(i * last / count)))
         .collect()
@@ -1126,14 +1134,17 @@ mod tests {
 
     #[test]
     fn segments_cover_every_frame_and_share_their_ends() {
-        for (frames, threads) in [(1, 4), (59, 2), (600, 2), (18_000, 3), (121, 8)] {
-            let s = segments(frames, threads);
+        for frames in [1, 59, 121, 600, 601, 899, 18_000] {
+            let s = segments(frames);
             assert_eq!(s.first().unwrap().0, 0);
             assert_eq!(s.last().unwrap().1, frames - 1);
             for pair in s.windows(2) {
                 assert_eq!(pair[0].1, pair[1].0);
             }
-            assert!(s.len() <= threads);
+            if s.len() > 1 {
+                assert!(s.iter().all(|&(a, b)| b - a >= SEGMENT_FRAMES && b - a < 2 * SEGMENT_FRAMES));
+            }
         }
+        assert_eq!(segments(18_000).len(), 59);
     }
 }
