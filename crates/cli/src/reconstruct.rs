@@ -240,7 +240,7 @@ fn drift(errors: &Option<reconstruct::CameraErrors>) -> String {
         .unwrap_or_else(|| "-".to_string())
 }
 
-fn progress_bar(show: bool, total: u64, what: &str) -> indicatif::ProgressBar {
+pub(crate) fn progress_bar(show: bool, total: u64, what: &str) -> indicatif::ProgressBar {
     if !show {
         return indicatif::ProgressBar::hidden();
     }

@@ -44,6 +44,9 @@ pub struct Args {
     /// With --out: replace the files of a non-empty folder.
     #[arg(long)]
     overwrite: bool,
+    /// With --out: no progress bar.
+    #[arg(long)]
+    quiet: bool,
 }
 
 pub fn run(args: &Args) -> anyhow::Result<()> {
@@ -65,8 +68,15 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
                 args.input.display(),
                 dir.display()
             );
-            Session::reconstruct(dir, source(args.input.clone()), &|_| {})
-                .with_context(|| format!("cannot reconstruct {}", args.input.display()))?
+            let source = source(args.input.clone());
+            let frames = source.open().map(|s| s.frame_count() as u64).unwrap_or(0);
+            // As `reconstruct` counts: the camera pass, then the refinement.
+            let passes = 1 + u64::from(params.refine.enabled);
+            let bar = crate::reconstruct::progress_bar(!args.quiet, passes * frames, "reconstructing");
+            let session = Session::reconstruct(dir, source, &|n| bar.inc(n))
+                .with_context(|| format!("cannot reconstruct {}", args.input.display()))?;
+            bar.finish_and_clear();
+            session
         }
         None => {
             let input = args.frames.clone().map(source);

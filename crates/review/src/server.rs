@@ -1,6 +1,8 @@
 //! The small HTTP server around [`crate::api::handle`]: `tiny_http` (pure
 //! Rust, blocking, no async runtime to build), a few worker threads so a
-//! re-run or the mosaic in progress does not hold up frames.
+//! re-run or the mosaic in progress does not hold up frames. Requests that
+//! change something must say they are JSON, which a form on another site
+//! cannot do without a preflight this server does not answer.
 
 use std::io::Read as _;
 use std::net::SocketAddr;
@@ -96,6 +98,17 @@ fn serve(session: &Session, mut request: tiny_http::Request) {
             content_type: "application/json",
             body: api::Body::Text("{\"error\":\"the body is larger than 64 KiB\"}".to_string()),
         }
+    } else if changes(request.method()) && !is_json(&request) {
+        // A page of another site may send a form here, but not with this
+        // content type without the preflight this server never answers.
+        api::Reply {
+            status: 415,
+            content_type: "application/json",
+            body: api::Body::Text(
+                "{\"error\":\"requests that change something must be sent as Content-Type: application/json\"}"
+                    .to_string(),
+            ),
+        }
     } else if read.is_err() {
         api::Reply {
             status: 400,
@@ -110,9 +123,25 @@ fn serve(session: &Session, mut request: tiny_http::Request) {
     if let Ok(h) = tiny_http::Header::from_bytes(&b"Content-Type"[..], reply.content_type.as_bytes()) {
         response.add_header(h);
     }
-    if let Ok(h) = tiny_http::Header::from_bytes(&b"Cache-Control"[..], &b"no-store"[..]) {
+    // A frame never changes; everything else may after a re-run.
+    let cache: &[u8] = if reply.status == 200 && request.url().starts_with("/api/frame/") {
+        b"max-age=86400, immutable"
+    } else {
+        b"no-store"
+    };
+    if let Ok(h) = tiny_http::Header::from_bytes(&b"Cache-Control"[..], cache) {
         response.add_header(h);
     }
     // The client may have gone; nothing to do about it.
     let _ = request.respond(response);
+}
+
+fn changes(method: &tiny_http::Method) -> bool {
+    !matches!(method, tiny_http::Method::Get | tiny_http::Method::Head)
+}
+
+fn is_json(request: &tiny_http::Request) -> bool {
+    request.headers().iter().any(|h| {
+        h.field.equiv("Content-Type") && h.value.as_str().trim_start().starts_with("application/json")
+    })
 }

@@ -35,11 +35,10 @@ window.addEventListener('unhandledrejection', (e) => S.errors.push(String(e.reas
 function status(text) { $('status').textContent = text; }
 
 async function api(method, path, body) {
+  // Every change is sent as JSON: the server refuses changes that are not.
   const options = { method, headers: {} };
-  if (body !== undefined) {
-    options.body = JSON.stringify(body);
-    options.headers['Content-Type'] = 'application/json';
-  }
+  if (method !== 'GET') options.headers['Content-Type'] = 'application/json';
+  if (body !== undefined) options.body = JSON.stringify(body);
   const response = await fetch(path, options);
   const text = await response.text();
   let value = null;
@@ -429,6 +428,8 @@ async function correct(body) {
     S.sinceRerun += 1;
     status(body.absent ? `frame ${S.run.frame[body.position]}: absent, saved` : `frame ${S.run.frame[body.position]} corrected, saved`);
     redraw();
+    // Few clicks for an hour of footage: straight on to the next frame to look at.
+    if ($('advance').checked && body.position === S.k) nextDoubtful(1);
   } catch (e) { status(e.message); }
 }
 
@@ -469,7 +470,7 @@ function redraw() { drawFrame(); drawTimeline(); drawGround(); info(); }
 
 function setupKeys() {
   window.addEventListener('keydown', (e) => {
-    if (!S.run || e.target.tagName === 'INPUT') return;
+    if (!S.run || (e.target.tagName === 'INPUT' && e.target.type === 'text')) return;
     const step = e.ctrlKey ? 100 : e.shiftKey ? 10 : 1;
     const key = e.key;
     if ((e.ctrlKey || e.metaKey) && (key === 'z' || key === 'Z')) { e.preventDefault(); undo(); return; }
