@@ -120,11 +120,30 @@ def load_trajectory(path, fps):
     return est, (flags or None), pixels
 
 
+def list_over(truth, est, flags, pixels, limit_mm):
+    """Frames further than limit_mm from the truth, with their flag and the
+    detection's error in the image, on stderr."""
+    frames = sorted(k for k in est if 0 <= k < len(truth))
+    r = frames[0]
+    x0, y0 = truth[r]["walker_x"], truth[r]["walker_y"]
+    ex0, ey0 = est[r]
+    for k in frames:
+        tx, ty = truth[k]["walker_x"] - x0, truth[k]["walker_y"] - y0
+        e = math.hypot(est[k][0] - ex0 - tx, est[k][1] - ey0 - ty) * 1000.0
+        if e > limit_mm:
+            px = ""
+            if k in pixels:
+                px = f" image {math.hypot(pixels[k][0] - truth[k]['walker_u'], pixels[k][1] - truth[k]['walker_v']):.1f} px"
+            sys.stderr.write(f"frame {k}: {e:.1f} mm {flags.get(k, '?')}{px}\n")
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("footage", help="footage folder with truth.csv")
     ap.add_argument("trajectory", help="trajectory.csv, or the reconstruction folder holding it")
     ap.add_argument("--fps", type=float, help="only for a trajectory.csv without a frame column")
+    ap.add_argument("--list-over", type=float, metavar="MM",
+                    help="also list, on stderr, every frame further than MM from the truth")
     args = ap.parse_args()
     path = args.trajectory
     if os.path.isdir(path):
@@ -134,6 +153,8 @@ def main():
     est, flags, pixels = load_trajectory(path, fps)
     out = {"footage": os.path.abspath(args.footage), "trajectory": os.path.abspath(path)}
     out.update(score(truth, est, flags=flags, pixels=pixels))
+    if args.list_over is not None:
+        list_over(truth, est, flags or {}, pixels, args.list_over)
     json.dump(out, sys.stdout)
     sys.stdout.write("\n")
 

@@ -47,6 +47,10 @@ pub struct DetectionParams {
     /// A detection whose area differs from the run's median by more than
     /// this factor (either way) is doubtful.
     pub max_area_ratio: f64,
+    /// A detection measured with less than this fraction of the walker's
+    /// usual area (the median of its recent detections) is seen only in
+    /// part, its centre uncertain: doubtful.
+    pub min_area_fraction: f64,
     /// Faster than this, a jump between frames is doubtful, m/s.
     pub max_speed_m_s: f64,
 }
@@ -64,6 +68,7 @@ impl Default for DetectionParams {
             gate_speed_m_s: 0.1,
             threshold: ThresholdParams::default(),
             max_area_ratio: 3.0,
+            min_area_fraction: 0.65,
             max_speed_m_s: 0.3,
         }
     }
@@ -120,6 +125,15 @@ impl DetectionParams {
             return Err(ReconstructError::InvalidParameter {
                 name: "detection.max_area_ratio",
                 message: format!("must be above 1, is {}", self.max_area_ratio),
+            });
+        }
+        if !(self.min_area_fraction.is_finite()
+            && self.min_area_fraction > 0.0
+            && self.min_area_fraction < 1.0)
+        {
+            return Err(ReconstructError::InvalidParameter {
+                name: "detection.min_area_fraction",
+                message: format!("must be between 0 and 1, is {}", self.min_area_fraction),
             });
         }
         if let Some([u, v]) = self.start_pixel {

@@ -21,6 +21,7 @@ pub mod detect;
 mod error;
 pub mod frames;
 pub mod fusion;
+mod judge;
 pub mod locate;
 pub mod metrics;
 pub mod mosaic;
@@ -28,7 +29,7 @@ pub mod motion;
 pub mod output;
 pub mod pipeline;
 pub mod refine;
-pub mod rerun;
+mod refine_pass;
 pub mod wheel_odometry;
 
 pub use corrections::{Correction, Corrections};

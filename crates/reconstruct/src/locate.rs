@@ -83,6 +83,8 @@ pub struct Located {
     /// Long axis in the image, radians modulo π.
     pub axis_rad: Option<f64>,
     pub evidence: Evidence,
+    /// The walker's area as the evidence measured it, level-0 pixels.
+    pub area_px: Option<f64>,
     /// Why a person should look at this frame.
     pub doubtful: Option<&'static str>,
 }
@@ -593,6 +595,7 @@ impl<'a> Locator<'a> {
                 confidence: ((c.strength - k_noise) / k_noise).clamp(0.0, 1.0),
                 axis_rad: Some(c.axis_rad),
                 evidence: Evidence::Motion,
+                area_px: Some(c.area_px),
                 doubtful,
             }));
         }
@@ -673,6 +676,7 @@ impl<'a> Locator<'a> {
             confidence: d.confidence,
             axis_rad: Some(d.orientation_rad),
             evidence: Evidence::Appearance,
+            area_px: Some(d.area_px),
             doubtful: None,
         }))
     }

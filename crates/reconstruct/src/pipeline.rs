@@ -26,12 +26,14 @@ use vision::{
 
 use crate::corrections::{Correction, Corrections};
 use crate::detect::DetectionParams;
-use crate::frames::{FrameStore, Pixels};
+use crate::frames::FrameStore;
 use crate::fusion::{fuse, FusedPose, FusionParams, VisualStep};
-use crate::locate::{locate, Anchor, LocateInput, Located};
+use crate::judge::{judge_size, judge_speed, SizeKind, Sizes};
+use crate::locate::{locate, Anchor, Evidence, LocateInput, Located};
 use crate::metrics::{camera_errors, path_length, walker_errors, CameraErrors, WalkerErrors};
 use crate::motion::{self, LevelImage, Polarity};
-use crate::refine::{RefineParams, Refiner, View};
+use crate::refine::RefineParams;
+use crate::refine_pass::refine_all;
 use crate::wheel_odometry::{camera_poses, RobotTrack};
 use crate::ReconstructError;
 
@@ -553,6 +555,24 @@ pub fn reconstruct_with(
             }
         })
         .collect();
+    // The walker's area as each frame's detection measured it, for the
+    // size judgement.
+    let mut sizes: Vec<Option<Sizes>> = located
+        .frames
+        .iter()
+        .map(|l| {
+            l.and_then(|l| {
+                let kind = match l.evidence {
+                    Evidence::Motion => SizeKind::Motion,
+                    Evidence::Appearance => SizeKind::Appearance,
+                };
+                l.area_px.map(|a| Sizes {
+                    found: (kind, a),
+                    refined_px: None,
+                })
+            })
+        })
+        .collect();
     compose(&mut results, params.camera, &camera_model);
     if params.refine.enabled {
         let refined = pool.install(|| {
@@ -568,12 +588,21 @@ pub fn reconstruct_with(
                 progress,
             )
         })?;
-        for (k, position_px) in refined {
-            results[k].walker_px = Some(position_px);
+        for (k, refined) in refined {
+            results[k].walker_px = Some(refined.position_px);
             results[k].refined = true;
+            if let Some(sizes) = &mut sizes[k] {
+                sizes.refined_px = Some(refined.area_px);
+            }
         }
         compose(&mut results, params.camera, &camera_model);
     }
+    judge_size(
+        &mut results,
+        &sizes,
+        params.detection.min_area_fraction,
+        params.detection.max_area_ratio,
+    );
     judge_speed(&mut results, params.detection.max_speed_m_s);
     orient(&mut results, params.camera);
     add_truth(&mut results, measured);
@@ -797,33 +826,11 @@ fn compose(results: &mut [FrameResult], source: CameraSource, camera: &CameraMod
     }
 }
 
-fn chosen_camera(r: &FrameResult, source: CameraSource) -> Pose2 {
+pub(crate) fn chosen_camera(r: &FrameResult, source: CameraSource) -> Pose2 {
     match source {
         CameraSource::Ro => r.camera_ro.unwrap_or(r.camera_fused.pose),
         CameraSource::Mvo => r.camera_mvo,
         CameraSource::Fused => r.camera_fused.pose,
-    }
-}
-
-/// Flags a detected walker that would have moved faster than is plausible
-/// since the last trusted position.
-fn judge_speed(results: &mut [FrameResult], max_speed_m_s: f64) {
-    // Pixel noise and the time between frames: a tolerance of 2 mm.
-    const TOLERANCE_M: f64 = 0.002;
-    let mut last: Option<(f64, Vec2)> = None;
-    for r in results.iter_mut() {
-        let Some(p) = r.walker_m else { continue };
-        if let Some((t, q)) = last {
-            let allowed = max_speed_m_s * (r.time_s - t) + TOLERANCE_M;
-            if r.flag == WalkerFlag::Detected && p.distance(q) > allowed {
-                r.flag = WalkerFlag::Doubtful;
-                r.reason = Some("jumped faster than a walker moves");
-                continue;
-            }
-        }
-        if matches!(r.flag, WalkerFlag::Detected | WalkerFlag::Corrected) {
-            last = Some((r.time_s, p));
-        }
     }
 }
 
@@ -966,155 +973,6 @@ fn pixel_error(results: &[FrameResult], quantile: f64) -> Option<f64> {
     Some(errors[((errors.len() - 1) as f64 * quantile).round() as usize])
 }
 
-/// Frames read forward once, kept while they may serve as another frame's
-/// background.
-struct FrameWindow<'r> {
-    reader: Pixels<'r>,
-    frames: std::collections::VecDeque<(usize, Arc<Vec<u8>>)>,
-}
-
-impl FrameWindow<'_> {
-    /// Makes sure frames `first..=last` are loaded, reading forward.
-    fn ensure(&mut self, first: usize, last: usize) -> Result<(), ReconstructError> {
-        if self.frames.front().is_none_or(|(p, _)| *p > first) {
-            self.frames.clear();
-        }
-        let next = self.frames.back().map_or(first, |(p, _)| p + 1);
-        for p in next..=last {
-            self.frames.push_back((p, self.reader.get(p)?));
-        }
-        Ok(())
-    }
-
-    /// The pixels of a loaded frame.
-    fn pixels(&self, position: usize) -> Option<&[u8]> {
-        let front = self.frames.front()?.0;
-        self.frames
-            .get(position.checked_sub(front)?)
-            .map(|(_, pixels)| &pixels[..])
-    }
-
-    fn forget_before(&mut self, position: usize) {
-        while self.frames.front().is_some_and(|(p, _)| *p < position) {
-            self.frames.pop_front();
-        }
-    }
-}
-
-/// The nearest `per_side` frames before and after `k` (within the search)
-/// where the walker stood at least `clearance_m` away from where it is in `k`.
-fn clear_neighbours(
-    results: &[FrameResult],
-    k: usize,
-    clearance_m: f64,
-    reach: usize,
-    per_side: usize,
-) -> Vec<usize> {
-    let Some(here) = results[k].walker_m else {
-        return Vec::new();
-    };
-    let clear = |j: &usize| {
-        results[*j]
-            .walker_m
-            .is_some_and(|p| p.distance(here) >= clearance_m)
-    };
-    let before = (k.saturating_sub(reach)..k).rev().filter(clear).take(per_side);
-    let after = (k + 1..(k + 1 + reach).min(results.len()))
-        .filter(clear)
-        .take(per_side);
-    before.chain(after).collect()
-}
-
-/// Second pass: every detected walker measured against the background of
-/// its clear neighbours (`refine`), in parallel over blocks of frames.
-/// Returns the refined pixels by frame position.
-#[allow(clippy::too_many_arguments)]
-fn refine_all(
-    store: &dyn FrameStore,
-    kept: Option<&[Arc<Vec<u8>>]>,
-    results: &[FrameResult],
-    length_px: f64,
-    polarity: Polarity,
-    params: &ReconstructParams,
-    camera: &CameraModel,
-    threads: usize,
-    progress: &(dyn Fn(u64) + Sync),
-) -> Result<Vec<(usize, Vec2)>, ReconstructError> {
-    let body_length_m = length_px * camera.m_per_px;
-    // The measured square and the largest shift grow with the walker.
-    let refine = RefineParams {
-        roi_half_px: params.refine.roi_half_px.max((1.4 * length_px).ceil() as u32),
-        max_shift_px: params.refine.max_shift_px.max(0.2 * length_px),
-        ..params.refine
-    };
-    let clearance_m = params.refine.clearance_body_lengths * body_length_m;
-    let reach = params.refine.max_offset_frames;
-    let n = results.len();
-    let blocks: Vec<(usize, usize)> = (0..threads.max(1))
-        .map(|i| (i * n / threads.max(1), (i + 1) * n / threads.max(1)))
-        .filter(|(a, b)| a < b)
-        .collect();
-    let per_block: Vec<Vec<(usize, Vec2)>> = blocks
-        .par_iter()
-        .map(|&(first, end)| -> Result<Vec<(usize, Vec2)>, ReconstructError> {
-            let mut window = FrameWindow {
-                reader: Pixels::new(store, kept)?,
-                frames: Default::default(),
-            };
-            let mut refiner = Refiner::default();
-            let mut out = Vec::new();
-            for k in first..end {
-                progress(1);
-                let r = &results[k];
-                let Some(estimate) = r
-                    .walker_px
-                    .filter(|_| matches!(r.flag, WalkerFlag::Detected | WalkerFlag::Doubtful))
-                else {
-                    continue;
-                };
-                let neighbours =
-                    clear_neighbours(results, k, clearance_m, reach, refine.views_per_side.max(1));
-                if neighbours.is_empty() {
-                    continue;
-                }
-                window.forget_before(k.saturating_sub(reach));
-                let first_needed = neighbours.iter().copied().min().unwrap_or(k).min(k);
-                let last_needed = neighbours.iter().copied().max().unwrap_or(k).max(k);
-                window.ensure(first_needed, last_needed)?;
-                let pose = |j: usize| chosen_camera(&results[j], params.camera);
-                let views: Option<Vec<View<'_>>> = neighbours
-                    .iter()
-                    .map(|&j| {
-                        Some(View {
-                            pixels: window.pixels(j)?,
-                            pose: pose(j),
-                        })
-                    })
-                    .collect();
-                let (Some(views), Some(pixels)) = (views, window.pixels(k)) else {
-                    continue;
-                };
-                let current = View {
-                    pixels,
-                    pose: pose(k),
-                };
-                let refined = refiner.refine(camera, current, &views, estimate, polarity, &refine);
-                if std::env::var_os("WT_DEBUG").is_some() {
-                    match &refined {
-                        Some(r) => eprintln!("REF {k} {:.2} {:.2} area {:.1} cnr {:.1} est {:.2} {:.2}", r.position_px.x, r.position_px.y, r.area_px, r.contrast_to_noise, estimate.x, estimate.y),
-                        None => eprintln!("REF {k} none est {:.2} {:.2}", estimate.x, estimate.y),
-                    }
-                }
-                if let Some(refined) = refined {
-                    out.push((k, refined.position_px));
-                }
-            }
-            Ok(out)
-        })
-        .collect::<Result<_, _>>()?;
-    Ok(per_block.into_iter().flatten().collect())
-}
-
 /// Opens the recording at `path` and reconstructs it.
 pub fn reconstruct_file(
     path: &Path,
@@ -1142,7 +1000,9 @@ mod tests {
                 assert_eq!(pair[0].1, pair[1].0);
             }
             if s.len() > 1 {
-                assert!(s.iter().all(|&(a, b)| b - a >= SEGMENT_FRAMES && b - a < 2 * SEGMENT_FRAMES));
+                assert!(s
+                    .iter()
+                    .all(|&(a, b)| b - a >= SEGMENT_FRAMES && b - a < 2 * SEGMENT_FRAMES));
             }
         }
         assert_eq!(segments(18_000).len(), 59);

@@ -10,14 +10,23 @@
 //! bilinearly there, `B(q)`; the walker is what is darker than it,
 //! `D(q) = B(q) - I_k(q)`, less the median of `D` on the ROI's border (the
 //! vignetting and exposure differ a little between frames). With `L` the
-//! walker's own grey level (the median over its fully covered pixels), a
-//! pixel's coverage by the walker is `c = D / (B - L)`, clamped to [0, 1], so
-//! the coverage-weighted centroid over the walker's region is the
-//! silhouette's centroid, free of the floor's texture under and around it.
-//! The region: the pixels above
-//! `max(k_noise σ_D, peak_fraction * peak)` connected to the pixel nearest
-//! the first detection, grown by one pixel ring, where σ_D is estimated
-//! robustly (1.4826 × the median absolute deviation on the border).
+//! walker's own grey level (the median over its fully covered pixels, or a
+//! level the caller knows from the rest of the run: `known_level`), a
+//! pixel's coverage by the walker is `c = D / (B - L)` (both signed), clamped
+//! to [0, 1], so the coverage-weighted centroid over the walker's region is
+//! the silhouette's centroid, free of the floor's texture under and around
+//! it. Where the floor under part of the walker is darker than the walker
+//! itself (a grey ant over a dark stone), `D` and `B - L` are both negative
+//! there and `c` is still its coverage: that part counts instead of pulling
+//! the centroid away. Pixels whose floor is beyond `L` by less than
+//! `max(3 σ_D, peak / 4)` show nothing reliable of the walker and carry no
+//! weight.
+//! The region: the pixels above `max(k_noise σ_D, peak_fraction * peak)`
+//! connected to the pixel nearest the first detection (the core, which
+//! gives `L`), grown through the pixels at least half covered over floor
+//! beyond the walker's grey, then by one
+//! pixel ring, where σ_D is estimated robustly (1.4826 × the median absolute
+//! deviation on the border). The area is the sum of the coverages.
 //!
 //! Fails (returns `None`) when no neighbour shows the floor clear of the
 //! walker (it paused for longer than the search reaches), when the ROI
@@ -77,6 +86,13 @@ pub struct Refined {
     pub area_px: f64,
     /// Peak contrast over the noise.
     pub contrast_to_noise: f64,
+    /// The walker's own grey level `L` as this frame alone shows it (the
+    /// median of its fully covered pixels), 0-255.
+    pub walker_level: f32,
+    /// How many fully covered pixels gave it.
+    pub strong_px: usize,
+    /// The walker's peak difference from the floor, grey levels.
+    pub peak: f32,
 }
 
 /// Reusable buffers for one thread.
@@ -111,6 +127,7 @@ impl Refiner {
         neighbours: &[View<'_>],
         estimate: Vec2,
         polarity: Polarity,
+        known_level: Option<f32>,
         params: &RefineParams,
     ) -> Option<Refined> {
         let sign = f64::from(polarity.sign());
@@ -229,9 +246,61 @@ impl Refiner {
                 }
             }
         }
-        // One ring more: the faint, partly covered edge pixels carry weight too.
+        // The walker's own grey level: the median of its most contrasted
+        // part (the pixels it covers fully). Levels are kept as `s I`, so
+        // one formula serves both polarities.
+        let sign = sign as f32;
+        self.levels.clear();
+        for k in 0..side * side {
+            if self.core[k] && self.difference[k] >= 0.6 * peak {
+                self.levels
+                    .push(sign * self.background[k] - self.difference[k] - offset);
+            }
+        }
+        let strong_px = self.levels.len();
+        let own_level = median(&mut self.levels);
+        let walker_level = known_level.map_or(own_level, |level| sign * level);
+        // A pixel's coverage by the walker, `c = s (B - I) / s (B - L)`,
+        // whatever the floor's brightness under it: where the floor is
+        // darker than a dark walker (or brighter than a bright one) both
+        // differences change sign and `c` is still the coverage, so the
+        // part of the walker over such floor counts too, instead of
+        // pulling the centroid away from it. Where the floor is within
+        // `3 σ` of the walker's grey the walker cannot be seen at all and
+        // the pixel has no coverage (`None`).
+        // A quarter of the walker's own contrast at least, so that `c` is
+        // not the noise of `D` over a small `B - L`.
+        let visible = (3.0 * sigma).max(0.25 * peak).max(4.0);
+        let contrast = |k: usize, background: &[f32]| sign * background[k] - offset - walker_level;
+        let coverage = |k: usize, background: &[f32], difference: &[f32]| -> Option<f32> {
+            let contrast = contrast(k, background);
+            (contrast.abs() >= visible).then(|| difference[k] / contrast)
+        };
+        // The region: the core, grown through the pixels at least half
+        // covered where the floor is beyond the walker's grey (the core
+        // already holds those where it is not)...
         self.region.clear();
         self.region.extend_from_slice(&self.core);
+        self.stack.clear();
+        self.stack.extend((0..side * side).filter(|&k| self.core[k]));
+        while let Some(k) = self.stack.pop() {
+            let (i, j) = (k % side, k / side);
+            for nj in j.saturating_sub(1)..=(j + 1).min(side - 1) {
+                for ni in i.saturating_sub(1)..=(i + 1).min(side - 1) {
+                    let n = nj * side + ni;
+                    if !self.region[n]
+                        && contrast(n, &self.background) < 0.0
+                        && coverage(n, &self.background, &self.difference).is_some_and(|c| c >= 0.5)
+                    {
+                        self.region[n] = true;
+                        self.stack.push(n);
+                    }
+                }
+            }
+        }
+        // ...and one ring more: the faint, partly covered edge pixels carry
+        // weight too.
+        self.core.copy_from_slice(&self.region);
         for k in 0..side * side {
             if self.core[k] {
                 let (i, j) = (k % side, k / side);
@@ -242,25 +311,20 @@ impl Refiner {
                 }
             }
         }
-        // The walker's own grey level: the median of its most contrasted
-        // part (the pixels it covers fully), so that a pixel's weight is its
-        // coverage, `s (B - I) / s (B - L)`, whatever the floor's brightness
-        // under it. Levels are kept as `s I`, so one formula serves both
-        // polarities.
-        let sign = sign as f32;
-        self.levels.clear();
-        for k in 0..side * side {
-            if self.core[k] && self.difference[k] >= 0.6 * peak {
-                self.levels
-                    .push(sign * self.background[k] - self.difference[k] - offset);
-            }
-        }
-        let walker_level = median(&mut self.levels);
         let (mut sw, mut su, mut sv, mut area) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
         for k in 0..side * side {
             if self.region[k] {
-                let contrast = (sign * self.background[k] - offset - walker_level).max(1.0);
-                let w = f64::from((self.difference[k] / contrast).clamp(0.0, 1.0));
+                let contrast = contrast(k, &self.background);
+                let c = if contrast >= 0.0 {
+                    // Floor on the usual side of the walker's grey: a
+                    // small contrast only bounds the weight.
+                    self.difference[k] / contrast.max(1.0)
+                } else if contrast <= -visible {
+                    self.difference[k] / contrast
+                } else {
+                    continue;
+                };
+                let w = f64::from(c.clamp(0.0, 1.0));
                 let (i, j) = (k % side, k / side);
                 sw += w;
                 su += w * (u0 + i) as f64;
@@ -276,6 +340,9 @@ impl Refiner {
             position_px,
             area_px: area,
             contrast_to_noise: f64::from(peak / sigma),
+            walker_level: sign * own_level,
+            strong_px,
+            peak,
         })
     }
 }
@@ -311,17 +378,30 @@ mod tests {
     /// A textured floor, shifted by the camera, with a dark disc (the walker)
     /// of known centre drawn with anti-aliasing.
     fn frame(camera: &CameraModel, pose: Pose2, walker: Option<Vec2>) -> Vec<u8> {
+        let texture = |g: Vec2| {
+            128.0
+                + 40.0 * (g.x * 900.0).sin() * (g.y * 700.0).cos()
+                + 20.0 * (g.x * 2300.0 + g.y * 1700.0).sin()
+        };
+        frame_on(camera, pose, walker, texture, 30.0)
+    }
+
+    /// A floor (`floor`: grey at a ground point) seen from `pose`, with a disc
+    /// of radius 4 px and grey `walker_grey` centred at the pixel `walker`.
+    fn frame_on(
+        camera: &CameraModel,
+        pose: Pose2,
+        walker: Option<Vec2>,
+        floor: impl Fn(Vec2) -> f64,
+        walker_grey: f64,
+    ) -> Vec<u8> {
         let (w, h) = (camera.width_px as usize, camera.height_px as usize);
         let mut pixels = vec![0u8; w * h];
         for v in 0..h {
             for u in 0..w {
-                let g = camera.pixel_to_ground(&pose, Vec2::new(u as f64, v as f64));
-                let texture = 128.0
-                    + 40.0 * (g.x * 900.0).sin() * (g.y * 700.0).cos()
-                    + 20.0 * (g.x * 2300.0 + g.y * 1700.0).sin();
-                let mut value = texture;
+                let mut value = floor(camera.pixel_to_ground(&pose, Vec2::new(u as f64, v as f64)));
                 if let Some(c) = walker {
-                    // Coverage of a 4 px radius disc, by 4 x 4 supersampling.
+                    // Coverage of the disc, by 4 x 4 supersampling.
                     let mut cover = 0.0;
                     for sj in 0..4 {
                         for si in 0..4 {
@@ -334,12 +414,63 @@ mod tests {
                             }
                         }
                     }
-                    value = value * (1.0 - cover) + 30.0 * cover;
+                    value = value * (1.0 - cover) + walker_grey * cover;
                 }
                 pixels[v * w + u] = value.round().clamp(0.0, 255.0) as u8;
             }
         }
         pixels
+    }
+
+    #[test]
+    fn a_walker_half_over_floor_darker_than_itself_is_measured_whole() {
+        // A walker of grey 90 straddling the edge between floor of 150 and a
+        // patch of 45: darker than the floor on its left, brighter on its
+        // right. Only the left half differs in the walker's direction; its
+        // centre is found by the coverage of both.
+        let m_per_px = 0.000634;
+        let camera = CameraModel::centred(96, 96, m_per_px).unwrap();
+        let here = Pose2::new(0.0, 0.0, 0.0);
+        let walker = Vec2::new(47.5, 48.2);
+        let edge_x_m = camera.pixel_to_ground(&here, walker).x;
+        let floor = |g: Vec2| if g.x > edge_x_m { 45.0 } else { 150.0 };
+        // Whole-pixel camera shifts, so the aligned floor is exact.
+        let before = Pose2::new(-11.0 * m_per_px, 3.0 * m_per_px, 0.0);
+        let after = Pose2::new(13.0 * m_per_px, -2.0 * m_per_px, 0.0);
+        let current = frame_on(&camera, here, Some(walker), floor, 90.0);
+        let a = frame_on(&camera, before, None, floor, 90.0);
+        let b = frame_on(&camera, after, None, floor, 90.0);
+        let views = [
+            View {
+                pixels: &a,
+                pose: before,
+            },
+            View {
+                pixels: &b,
+                pose: after,
+            },
+        ];
+        let refined = Refiner::default()
+            .refine(
+                &camera,
+                View {
+                    pixels: &current,
+                    pose: here,
+                },
+                &views,
+                Vec2::new(46.5, 48.0),
+                Polarity::Dark,
+                None,
+                &RefineParams::default(),
+            )
+            .expect("refined");
+        assert!(
+            refined.position_px.distance(walker) < 0.25,
+            "{:?} vs {walker:?}",
+            refined.position_px
+        );
+        // The disc's area, both halves: pi 4^2.
+        assert!((refined.area_px - 50.3).abs() < 5.0, "area {}", refined.area_px);
     }
 
     #[test]
@@ -374,6 +505,7 @@ mod tests {
                 &views,
                 Vec2::new(46.0, 51.0),
                 Polarity::Dark,
+                None,
                 &RefineParams::default(),
             )
             .expect("refined");
@@ -406,6 +538,7 @@ mod tests {
                 &views,
                 Vec2::new(48.0, 48.0),
                 Polarity::Dark,
+                None,
                 &params
             )
             .is_none());
@@ -419,6 +552,7 @@ mod tests {
                 &views,
                 Vec2::new(5.0, 48.0),
                 Polarity::Dark,
+                None,
                 &params
             )
             .is_none());

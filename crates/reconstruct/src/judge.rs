@@ -1,0 +1,187 @@
+//! The last word on each detected frame, from the whole run: a walker that
+//! would have jumped faster than walkers move, or whose measured size is not
+//! the walker's, is flagged doubtful (never moved or filled in), so that a
+//! person looks at it and no wrong position is reported `detected`.
+//!
+//! **Size.** The walker's area is measured in every frame by the step that
+//! placed it (the refinement's coverage sum, the motion candidate's pixels
+//! at half its peak, or the threshold detector's blob: three different
+//! measures, each judged against its own kind). Its usual size is the
+//! median of the same kind's areas over the `SIZE_WINDOW` detected frames
+//! of that kind on each side, so that a walker whose apparent size drifts
+//! over a long run (gain, focus, posture) is judged against its recent self.
+//! A walker measured under `min_area_fraction` of that is seen only in part:
+//! over a floor of its own grey, half hidden or half out of view, its
+//! centroid is that of the visible part, up to half a body from its centre.
+//! One over `max_area_ratio` times it has something else moving with it.
+//! Cost: `O(n w)` for `n` frames and a window of `w`.
+
+use geometry::Vec2;
+
+use crate::pipeline::{FrameResult, WalkerFlag};
+
+/// How a frame's walker area was measured.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum SizeKind {
+    Refined,
+    Motion,
+    Appearance,
+}
+
+/// A frame's walker areas: by the step that found it (motion or
+/// appearance), and by the refinement where it ran.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Sizes {
+    pub found: (SizeKind, f64),
+    pub refined_px: Option<f64>,
+}
+
+impl Sizes {
+    fn of(&self, kind: SizeKind) -> Option<f64> {
+        match kind {
+            SizeKind::Refined => self.refined_px,
+            _ => (self.found.0 == kind).then_some(self.found.1),
+        }
+    }
+
+    /// The measure a frame is judged by: the refinement's where it ran.
+    fn judged(&self) -> (SizeKind, f64) {
+        self.refined_px.map_or(self.found, |a| (SizeKind::Refined, a))
+    }
+}
+
+/// Frames of the same kind on each side that give the usual size.
+const SIZE_WINDOW: usize = 75;
+
+/// Fewer frames of a kind than this, and no size is judged: too few to
+/// know the walker's size.
+const MIN_SIZES: usize = 15;
+
+/// Flags detected frames whose walker is much smaller or larger than usual.
+pub(crate) fn judge_size(
+    results: &mut [FrameResult],
+    sizes: &[Option<Sizes>],
+    min_area_fraction: f64,
+    max_area_ratio: f64,
+) {
+    let detected: Vec<bool> = results.iter().map(|r| r.flag == WalkerFlag::Detected).collect();
+    for (k, reason) in size_doubts(&detected, sizes, min_area_fraction, max_area_ratio) {
+        results[k].flag = WalkerFlag::Doubtful;
+        results[k].reason = Some(reason);
+    }
+}
+
+/// The frames (among the `detected`) whose size is not the walker's, and why.
+fn size_doubts(
+    detected: &[bool],
+    sizes: &[Option<Sizes>],
+    min_area_fraction: f64,
+    max_area_ratio: f64,
+) -> Vec<(usize, &'static str)> {
+    let mut doubts = Vec::new();
+    let mut window = Vec::with_capacity(2 * SIZE_WINDOW + 1);
+    for kind in [SizeKind::Refined, SizeKind::Motion, SizeKind::Appearance] {
+        // Every detected frame's area of this kind makes the usual size...
+        let of_kind: Vec<(usize, f64)> = sizes
+            .iter()
+            .enumerate()
+            .filter(|(k, _)| detected[*k])
+            .filter_map(|(k, s)| s.and_then(|s| s.of(kind)).map(|a| (k, a)))
+            .collect();
+        if of_kind.len() < MIN_SIZES {
+            continue;
+        }
+        for (i, &(k, area)) in of_kind.iter().enumerate() {
+            // ...and the frames measured by it are judged against it.
+            if sizes[k].map(|s| s.judged().0) != Some(kind) {
+                continue;
+            }
+            window.clear();
+            let (first, end) = (
+                i.saturating_sub(SIZE_WINDOW),
+                (i + SIZE_WINDOW + 1).min(of_kind.len()),
+            );
+            window.extend(of_kind[first..end].iter().map(|(_, a)| *a));
+            let mid = window.len() / 2;
+            window.select_nth_unstable_by(mid, f64::total_cmp);
+            let usual = window[mid];
+            let reason = if area < min_area_fraction * usual {
+                Some("seen only in part: smaller than the walker's usual size")
+            } else if area > max_area_ratio * usual {
+                Some("larger than the walker: something else moved with it")
+            } else {
+                None
+            };
+            if let Some(reason) = reason {
+                doubts.push((k, reason));
+            }
+        }
+    }
+    doubts
+}
+
+/// Flags a detected walker that would have moved faster than is plausible
+/// since the last trusted position.
+pub(crate) fn judge_speed(results: &mut [FrameResult], max_speed_m_s: f64) {
+    // Pixel noise and the time between frames: a tolerance of 2 mm.
+    const TOLERANCE_M: f64 = 0.002;
+    let mut last: Option<(f64, Vec2)> = None;
+    for r in results.iter_mut() {
+        let Some(p) = r.walker_m else { continue };
+        if let Some((t, q)) = last {
+            let allowed = max_speed_m_s * (r.time_s - t) + TOLERANCE_M;
+            if r.flag == WalkerFlag::Detected && p.distance(q) > allowed {
+                r.flag = WalkerFlag::Doubtful;
+                r.reason = Some("jumped faster than a walker moves");
+                continue;
+            }
+        }
+        if matches!(r.flag, WalkerFlag::Detected | WalkerFlag::Corrected) {
+            last = Some((r.time_s, p));
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn refined(area: f64) -> Option<Sizes> {
+        Some(Sizes {
+            found: (SizeKind::Motion, 100.0),
+            refined_px: Some(area),
+        })
+    }
+
+    #[test]
+    fn a_walker_seen_in_part_or_with_company_is_doubted_and_the_rest_is_not() {
+        // The walker's usual refined area is 150 px, with +-10 % of noise.
+        let mut sizes: Vec<Option<Sizes>> = (0..200)
+            .map(|k| refined(150.0 * (1.0 + 0.1 * ((k as f64) * 1.7).sin())))
+            .collect();
+        sizes[40] = refined(60.0);
+        sizes[41] = refined(90.0);
+        sizes[120] = refined(500.0);
+        sizes[7] = None;
+        // Not refined: judged by its motion area against the run's motion areas.
+        sizes[150] = Some(Sizes {
+            found: (SizeKind::Motion, 30.0),
+            refined_px: None,
+        });
+        let mut detected = vec![true; 200];
+        // A doubtful frame is neither judged nor part of the usual size.
+        detected[41] = false;
+        let doubts = size_doubts(&detected, &sizes, 0.65, 3.0);
+        let frames: Vec<usize> = doubts.iter().map(|(k, _)| *k).collect();
+        assert_eq!(frames, vec![40, 120, 150], "{doubts:?}");
+        assert!(doubts[0].1.contains("in part"));
+        assert!(doubts[1].1.contains("larger"));
+    }
+
+    #[test]
+    fn too_few_measurements_of_a_kind_judge_nothing() {
+        let mut sizes: Vec<Option<Sizes>> = (0..10).map(|_| refined(150.0)).collect();
+        sizes[3] = refined(10.0);
+        assert!(size_doubts(&[true; 10], &sizes, 0.65, 3.0).is_empty());
+    }
+}
