@@ -30,6 +30,7 @@ pub mod output;
 pub mod pipeline;
 pub mod refine;
 mod refine_pass;
+pub mod rerun;
 pub mod wheel_odometry;
 
 pub use corrections::{Correction, Corrections};
