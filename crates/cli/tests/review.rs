@@ -134,3 +134,31 @@ fn a_folder_that_is_not_a_reconstruction_is_refused_clearly() {
         );
     }
 }
+
+/// Footage without a robot: a folder of images reconstructed where it is;
+/// the review reads its images, the report has the mosaic and no word of a
+/// truth it does not have.
+#[test]
+fn a_folder_of_images_is_reviewed_and_reported_without_truth() {
+    let frames = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../data/footage/brick-ant-jpeg/frames");
+    let dir = scratch("footage");
+    let rec = dir.join("rec");
+    let o = walkertrack(&[
+        "reconstruct",
+        frames.to_str().unwrap(),
+        "--m-per-px",
+        "0.000634",
+        "--fps",
+        "30",
+        "--out",
+        rec.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = walkertrack(&["report", rec.to_str().unwrap(), "--mosaic-size", "300"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("with the mosaic"), "{}", stderr(&o));
+    let html = std::fs::read_to_string(rec.join("report.html")).unwrap();
+    assert!(!html.contains("truth"), "no truth in footage");
+    assert!(html.contains("150"), "its 150 frames");
+}

@@ -31,6 +31,9 @@ pub struct FrameView {
     pub camera: Pose2,
     /// The walker on the ground, in the camera trajectory's frame.
     pub walker: Option<Vec2>,
+    /// Why the frame is doubtful or missing, when the reconstruction is in
+    /// memory (the files do not keep it).
+    pub reason: Option<&'static str>,
 }
 
 /// A whole run as the page shows it.
@@ -85,6 +88,7 @@ impl RunView {
                     pixel: f.walker_px,
                     camera,
                     walker: f.walker_px.map(|p| r.camera_model.pixel_to_ground(&camera, p)),
+                    reason: f.reason,
                 }
             })
             .collect();
@@ -163,6 +167,7 @@ impl RunView {
                 pixel,
                 camera: pose,
                 walker: pixel.map(|p| camera_model.pixel_to_ground(&pose, p)),
+                reason: None,
             });
         }
         Ok(Self {
@@ -227,6 +232,10 @@ impl RunView {
         column(&mut out, "ctheta", &|f, o| optional(o, Some(f.camera.theta), 4));
         column(&mut out, "wx", &|f, o| optional(o, f.walker.map(|p| p.x), 5));
         column(&mut out, "wy", &|f, o| optional(o, f.walker.map(|p| p.y), 5));
+        column(&mut out, "reason", &|f, o| match f.reason {
+            Some(r) => o.push_str(&serde_json::Value::from(r).to_string()),
+            None => o.push_str("null"),
+        });
         out.push_str(",\"flag\":\"");
         out.extend(self.frames.iter().map(|f| flag_letter(f.flag)));
         out.push_str("\"}");

@@ -394,7 +394,8 @@ function info() {
   const r = S.run;
   const f = flagOf(S.k);
   const frameMs = S.lastFrameMs === null ? '' : ` · frame in ${S.lastFrameMs.toFixed(0)} ms`;
-  $('where').textContent = `frame ${r.frame[S.k]} (${S.k + 1} of ${r.frames}) · t = ${r.t[S.k].toFixed(2)} s · ${NAMES[f]}` +
+  const why = !S.corr.has(S.k) && r.reason[S.k] ? ` (${r.reason[S.k]})` : '';
+  $('where').textContent = `frame ${r.frame[S.k]} (${S.k + 1} of ${r.frames}) · t = ${r.t[S.k].toFixed(2)} s · ${NAMES[f]}${why}` +
     (S.corr.has(S.k) ? '' : ` · confidence ${r.confidence[S.k].toFixed(2)}`) + frameMs;
   const s = r.summary;
   $('info').textContent = `${s.frames} frames: ${s.doubtful_frames} doubtful, ${s.missing_frames} missing, ` +
