@@ -117,6 +117,7 @@ fn review_serves_a_reconstruction_folder_and_report_writes_its_page() {
     let html = std::fs::read_to_string(rec.join("report.html")).unwrap();
     assert!(html.contains("Frames to look at") && html.contains("data:image/png;base64"));
     assert!(rec.join("mosaic.png").is_file() && rec.join("analysis.json").is_file());
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
@@ -161,4 +162,5 @@ fn a_folder_of_images_is_reviewed_and_reported_without_truth() {
     let html = std::fs::read_to_string(rec.join("report.html")).unwrap();
     assert!(!html.contains("truth"), "no truth in footage");
     assert!(html.contains("150"), "its 150 frames");
+    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -42,5 +42,5 @@ pub use metrics::{CameraErrors, WalkerErrors};
 pub use motion::Polarity;
 pub use pipeline::{
     camera_pass, reconstruct, reconstruct_file, reconstruct_with, walker_on_ground, CameraPass, CameraSource,
-    FrameResult, ReconstructParams, Reconstruction, Summary, WalkerFlag,
+    CameraTrack, FrameResult, ReconstructParams, Reconstruction, Summary, WalkerFlag,
 };

@@ -14,7 +14,7 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use geometry::{CameraModel, Pose2, Vec2};
-use reconstruct::{output, CameraSource, Reconstruction, WalkerFlag};
+use reconstruct::{output, CameraSource, CameraTrack, FusedPose, Reconstruction, WalkerFlag};
 
 use crate::ReviewError;
 
@@ -241,6 +241,67 @@ impl RunView {
         out.push_str("\"}");
         out
     }
+}
+
+/// `camera.csv` as the camera pass it was written from (`CameraTrack`), to
+/// re-run a folder without redoing visual odometry.
+pub fn camera_track(dir: &Path) -> Result<CameraTrack, ReviewError> {
+    let path = dir.join(output::CAMERA_CSV);
+    let table = Table::read(&path)?;
+    let c = |name: &str| table.column(name);
+    let (t, frame, mvo_ok, inliers) = (c("t")?, c("frame")?, c("mvo_ok")?, c("mvo_inliers")?);
+    let ro = (c("ro_x")?, c("ro_y")?, c("ro_theta")?);
+    let mvo = (c("mvo_x")?, c("mvo_y")?, c("mvo_theta")?);
+    let fused = (c("fused_x")?, c("fused_y")?, c("fused_theta")?);
+    let (step, sigma) = (c("fused_step")?, c("fused_step_sigma_m")?);
+    let mut track = CameraTrack::default();
+    let mut ro_poses = Vec::with_capacity(table.rows.len());
+    let mut ro_missing = 0;
+    for (i, row) in table.rows.iter().enumerate() {
+        let line = i + 2;
+        let pose = |(x, y, theta): (usize, usize, usize)| -> Result<Pose2, ReviewError> {
+            Ok(Pose2::new(
+                table.number(row, x, line)?,
+                table.number(row, y, line)?,
+                table.number(row, theta, line)?,
+            ))
+        };
+        track.frames.push(table.number(row, frame, line)?);
+        track.times_s.push(table.number(row, t, line)?);
+        match pose(ro) {
+            Ok(p) => ro_poses.push(p),
+            Err(_) => ro_missing += 1,
+        }
+        track.mvo.push(pose(mvo)?);
+        track.mvo_ok.push(table.number::<u8>(row, mvo_ok, line)? == 1);
+        track.mvo_inliers.push(table.number(row, inliers, line)?);
+        let source_text = row.get(step).map(String::as_str).unwrap_or("");
+        let source =
+            serde_json::from_value(serde_json::Value::from(source_text)).map_err(|_| ReviewError::Parse {
+                path: path.clone(),
+                line,
+                message: format!(
+                    "`{source_text}` in column `fused_step` is not origin, both, mvo, ro or none"
+                ),
+            })?;
+        track.fused.push(FusedPose {
+            pose: pose(fused)?,
+            source,
+            step_sigma_m: table.number(row, sigma, line).unwrap_or(f64::INFINITY),
+        });
+    }
+    track.ro = match ro_missing {
+        0 => Some(ro_poses),
+        n if n == table.rows.len() => None,
+        n => {
+            return Err(ReviewError::Parse {
+                path,
+                line: 1,
+                message: format!("{n} rows without the RO pose, {} with it", ro_poses.len()),
+            })
+        }
+    };
+    Ok(track)
 }
 
 /// `trajectory.csv`: by frame index, the flag, the confidence, the pixel.

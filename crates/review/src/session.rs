@@ -31,8 +31,9 @@ pub const MOSAIC_PNG: &str = "mosaic.png";
 pub struct Rerun {
     /// Wall time of the whole re-run, seconds.
     pub seconds: f64,
-    /// Whether the camera pass had to be computed first (the first re-run
-    /// of a folder opened from its files).
+    /// Whether visual odometry had to run first (the first re-run of a
+    /// folder opened from its files, when its `camera.csv` could not be
+    /// read back).
     pub camera_pass_computed: bool,
     /// Frames reconstructed again (all of them when no earlier
     /// reconstruction was in memory, or the change reached everywhere).
@@ -239,15 +240,19 @@ impl Session {
         let start = Instant::now();
         let corrections = lock(&self.edits).corrections()?;
         let kept = lock(&self.pass).clone();
-        let computed = kept.is_none();
+        let mut vo = false;
         let pass = match kept {
             Some(pass) => pass,
             None => {
-                let pass = Arc::new(reconstruct::camera_pass(
-                    self.store.as_ref(),
-                    &self.source.params,
-                    &|_| {},
-                )?);
+                let pass = Arc::new(match self.pass_from_files() {
+                    Ok(pass) => pass,
+                    // A folder whose camera.csv cannot be read: the pass
+                    // is made again, visual odometry and all.
+                    Err(_) => {
+                        vo = true;
+                        reconstruct::camera_pass(self.store.as_ref(), &self.source.params, &|_| {})?
+                    }
+                });
                 *lock(&self.pass) = Some(Arc::clone(&pass));
                 pass
             }
@@ -284,9 +289,35 @@ impl Session {
         if let Some(image) = lock(&self.mosaic).clone() {
             self.write_mosaic_file(&image.floor, &view)?;
         }
-        let rerun = summary_of(&r, start.elapsed().as_secs_f64(), computed, recomputed);
+        let rerun = summary_of(&r, start.elapsed().as_secs_f64(), vo, recomputed);
         *lock(&self.last) = Some((Arc::new(r), corrections));
         Ok(rerun)
+    }
+
+    /// The camera pass as `camera.csv` has it, with the truth when the
+    /// recording has one (read once, all frames: seconds, against the
+    /// minutes of visual odometry).
+    fn pass_from_files(&self) -> Result<CameraPass, ReviewError> {
+        let track = crate::run::camera_track(&self.dir)?;
+        let mut reader = self.store.reader()?;
+        let truth = match reader.frame(0)?.truth {
+            Some(_) => Some(
+                (0..self.store.frame_count())
+                    .map(|k| {
+                        reader.frame(k)?.truth.ok_or(ReviewError::Invalid {
+                            what: "truth",
+                            message: format!("frame {k} has none, frame 0 has"),
+                        })
+                    })
+                    .collect::<Result<Vec<_>, _>>()?,
+            ),
+            None => None,
+        };
+        Ok(CameraPass::from_track(
+            track,
+            self.store.calibration().camera(),
+            truth,
+        )?)
     }
 
     /// The floor's mosaic (made on first use, `mosaic.png` written then).

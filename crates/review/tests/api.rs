@@ -153,6 +153,29 @@ fn frames_corrections_absences_undo_and_rerun_through_the_api() {
         }
     }
 
+    // Its re-run needs no visual odometry (the camera pass comes back from
+    // camera.csv, the truth from the recording) and gives what a whole
+    // reconstruction with those corrections gives.
+    reopened.correct(30, Some(Correction::Absent)).unwrap();
+    let from_files = reopened.rerun().unwrap();
+    assert!(!from_files.camera_pass_computed);
+    let corrections = corrections_on_disk(&reopened);
+    let store = recording::Recording::open(&recording).unwrap();
+    let whole =
+        reconstruct::reconstruct(&store, &ReconstructParams::default(), &corrections, &|_| {}).unwrap();
+    let rerun_view = reopened.run();
+    for (k, (a, b)) in rerun_view.frames.iter().zip(&whole.frames).enumerate() {
+        assert_eq!(a.flag, b.flag, "frame {k}");
+        match (a.pixel, b.walker_px) {
+            (Some(p), Some(q)) => assert!(p.distance(q) < 0.01, "frame {k}: {p:?} vs {q:?}"),
+            (p, q) => assert_eq!(p, q, "frame {k}"),
+        }
+    }
+    assert!(
+        rerun_view.summary["walker"]["ate_m"].as_f64().is_some(),
+        "the truth's figures kept"
+    );
+
     // The mosaic: its place on the ground, its image, mosaic.png.
     let meta = json(&handle(&session, "GET", "/api/mosaic", b""));
     assert!(meta["pasted_frames"].as_u64().unwrap() >= 1);
