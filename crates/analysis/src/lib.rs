@@ -17,5 +17,5 @@ pub mod trajectory;
 pub mod turns;
 
 pub use error::AnalysisError;
-pub use report::{analyze, AnalysisParams, Report};
+pub use report::{analyze, AnalysisParams, Report, MAX_BINS};
 pub use trajectory::Trajectory;

@@ -152,6 +152,11 @@ pub struct Report {
     pub turn_angles_rad: Vec<f64>,
 }
 
+/// The most bins a histogram may have: over (-pi, pi], 100,000 bins are
+/// 6e-5 rad wide, below any turn angle's precision, and the histogram stays
+/// small beside the trajectories.
+pub const MAX_BINS: usize = 100_000;
+
 /// Analyses one trajectory or an ensemble (several, sharing a time step after
 /// resampling). O(N log N) in the total number of points. Fails on invalid
 /// trajectories, bad parameters, or trajectories too short for the lag range.
@@ -164,6 +169,13 @@ pub fn analyze(trajs: &[Trajectory], params: &AnalysisParams) -> Result<Report, 
             "bins",
             params.turn_bins.min(params.speed_bins),
             "needs at least one bin",
+        ));
+    }
+    if params.turn_bins.max(params.speed_bins) > MAX_BINS {
+        return Err(AnalysisError::param(
+            "bins",
+            params.turn_bins.max(params.speed_bins),
+            format!("at most {MAX_BINS}: finer bins than that hold no more information than the angles themselves"),
         ));
     }
     let (trajs, resampled, dt_s) = sample_uniformly(trajs, params.dt_s)?;

@@ -131,8 +131,22 @@ impl Trajectory {
         // The small allowance keeps the last sample when the duration is a whole
         // number of steps up to rounding.
         let samples = (duration / dt_s * (1.0 + 1e-12)).floor() as usize + 1;
-        let mut t_s = Vec::with_capacity(samples);
-        let mut xy_m = Vec::with_capacity(samples);
+        // A tiny step over a long trajectory asks for more than memory
+        // holds: an error naming the step, never an abort.
+        let too_many = || {
+            AnalysisError::param(
+                "dt_s",
+                dt_s,
+                format!(
+                    "resampling `{}` ({duration} s) at this step gives {samples} samples, more than memory holds",
+                    self.name
+                ),
+            )
+        };
+        let mut t_s: Vec<f64> = Vec::new();
+        let mut xy_m: Vec<[f64; 2]> = Vec::new();
+        t_s.try_reserve_exact(samples).map_err(|_| too_many())?;
+        xy_m.try_reserve_exact(samples).map_err(|_| too_many())?;
         let mut j = 0;
         for k in 0..samples {
             let t = t0 + k as f64 * dt_s;

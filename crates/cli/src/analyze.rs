@@ -9,6 +9,8 @@ use std::path::{Path, PathBuf};
 use analysis::{analyze, plot, AnalysisParams, Trajectory};
 use anyhow::{bail, Context};
 
+use crate::limits;
+
 #[derive(clap::Args, Debug)]
 pub struct Args {
     /// Trajectory files: trajectory.csv or CSV with a `t,x,y` header (s, m),
@@ -31,8 +33,10 @@ pub struct Args {
     /// Rediscretise to this step length (m) before taking turning angles.
     #[arg(long)]
     pub step: Option<f64>,
-    /// Analyse each file on its own, into DIR/<file stem>/, instead of all
-    /// together as one ensemble.
+    /// Analyse each file on its own, into DIR/<name>/, instead of all
+    /// together as one ensemble: <name> is the file's stem, or where stems
+    /// repeat (a/trajectory.csv, b/trajectory.csv) its folders' names
+    /// before it (a-trajectory, b-trajectory).
     #[arg(long)]
     pub separate: bool,
     /// Skip the plots (analysis.json only).
@@ -59,25 +63,67 @@ fn parse_range(text: &str) -> Result<(f64, f64), String> {
     Ok((a, b))
 }
 
+/// The shortest `--dt`, seconds: no camera samples faster than a
+/// microsecond.
+const MIN_DT_S: f64 = 1e-6;
+
+/// The most samples a trajectory may have once resampled: 50 million
+/// (1.2 GB of points, more again for the MSD's FFT), far more than a day at
+/// 500 fps.
+const MAX_SAMPLES: f64 = 5e7;
+
 pub fn run(args: &Args) -> anyhow::Result<()> {
+    // Before anything is read or written.
+    let bins = limits::flag(
+        "bins",
+        config::limits::count_within(
+            args.bins as u64,
+            1,
+            analysis::MAX_BINS as u64,
+            "bins of the turn-angle histogram over 2 pi; finer than 100000 is below any turn's precision",
+        ),
+    )?;
+    if let Some(dt) = args.dt {
+        limits::flag(
+            "dt",
+            config::limits::within(
+                dt,
+                MIN_DT_S,
+                1e4,
+                "seconds between resampled points; no camera samples faster than a microsecond",
+            ),
+        )?;
+    }
+    if let Some(step) = args.step {
+        limits::flag(
+            "step",
+            config::limits::within(step, 1e-7, 1e3, "metres between rediscretised points"),
+        )?;
+    }
+    let names = if args.separate {
+        separate_names(&args.files)?
+    } else {
+        vec![]
+    };
     let mut params = AnalysisParams {
         dt_s: args.dt,
-        turn_bins: args.bins,
+        turn_bins: bins as usize,
         turn_step_m: args.step,
         ..Default::default()
     };
     params.gamma.lag_range_s = args.lag_range;
+    let _new_folders = crate::output::NewFolders::note(&args.out);
     crate::output::prepare_dir(&args.out, args.overwrite)?;
 
     let mut failed: Vec<String> = vec![];
     let mut groups: Vec<(PathBuf, Vec<Trajectory>)> = vec![];
     let mut ensemble: Vec<Trajectory> = vec![];
-    for file in &args.files {
-        match analysis::io::read_trajectories(file) {
-            Ok(trajs) if args.separate => groups.push((args.out.join(stem(file)), trajs)),
+    for (k, file) in args.files.iter().enumerate() {
+        match read(file).and_then(|trajs| check_samples(trajs, args.dt)) {
+            Ok(trajs) if args.separate => groups.push((args.out.join(&names[k]), trajs)),
             Ok(trajs) => ensemble.extend(trajs),
             Err(e) => {
-                eprintln!("error: {e}");
+                eprintln!("walkertrack: error: {e:#}");
                 failed.push(file.display().to_string());
             }
         }
@@ -86,9 +132,9 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         groups.push((args.out.clone(), ensemble));
     }
     for (dir, trajs) in &groups {
-        if let Err(e) = write_analysis(dir, trajs, &params, !args.no_plots) {
+        if let Err(e) = write_analysis(dir, trajs, &params, !args.no_plots, args.overwrite) {
             let names: Vec<&str> = trajs.iter().map(|t| t.name.as_str()).collect();
-            eprintln!("error: analysing {}: {e:#}", names.join(", "));
+            eprintln!("walkertrack: error: analysing {}: {e:#}", names.join(", "));
             failed.push(names.join(", "));
         }
     }
@@ -103,10 +149,107 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     Ok(())
 }
 
-fn stem(file: &Path) -> String {
-    file.file_stem()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "trajectory".into())
+/// The trajectories of `file`.
+fn read(file: &Path) -> anyhow::Result<Vec<Trajectory>> {
+    Ok(analysis::io::read_trajectories(file)?)
+}
+
+/// Refuses a `--dt` that would resample a trajectory into more points than
+/// memory holds, before the work starts.
+fn check_samples(trajs: Vec<Trajectory>, dt: Option<f64>) -> anyhow::Result<Vec<Trajectory>> {
+    let Some(dt) = dt else { return Ok(trajs) };
+    for t in &trajs {
+        let duration = match (t.t_s.first(), t.t_s.last()) {
+            (Some(a), Some(b)) => b - a,
+            _ => 0.0,
+        };
+        let samples = duration / dt;
+        if samples > MAX_SAMPLES {
+            bail!(
+                "--dt {}: resampling `{}` ({duration:.1} s) gives {} points, more than {}: \
+                 choose a step of at least {} s",
+                config::limits::number(dt),
+                t.name,
+                config::limits::number(samples.round()),
+                config::limits::number(MAX_SAMPLES),
+                config::limits::number(duration / MAX_SAMPLES)
+            );
+        }
+    }
+    Ok(trajs)
+}
+
+/// The subfolder of `--out` of each `--separate` input: one plain name each,
+/// so it stays inside `--out` (`...csv`, whose stem is `..`, included), and
+/// distinct: the stem, or where stems repeat, as many of the folders before
+/// it as tell them apart. Inputs that still collide (the same file twice)
+/// are refused, before anything is written.
+fn separate_names(files: &[PathBuf]) -> anyhow::Result<Vec<String>> {
+    let parts: Vec<Vec<String>> = files.iter().map(|f| name_parts(f)).collect();
+    let mut depth = vec![1usize; files.len()];
+    let name = |k: usize, depth: &[usize]| {
+        let p = &parts[k];
+        p[p.len().saturating_sub(depth[k])..].join("-")
+    };
+    loop {
+        let names: Vec<String> = (0..files.len()).map(|k| name(k, &depth)).collect();
+        let mut grew = false;
+        for k in 0..files.len() {
+            let clash = names.iter().enumerate().any(|(j, n)| j != k && *n == names[k]);
+            if clash && depth[k] < parts[k].len() {
+                depth[k] += 1;
+                grew = true;
+            }
+        }
+        if !grew {
+            for (k, n) in names.iter().enumerate() {
+                if let Some(j) = names.iter().position(|m| m == n).filter(|&j| j != k) {
+                    bail!(
+                        "--separate: {} and {} would both be written to {}; give each file once",
+                        files[j].display(),
+                        files[k].display(),
+                        n
+                    );
+                }
+            }
+            return Ok(names);
+        }
+    }
+}
+
+/// A file's folders and stem as plain names: only letters, digits, `-`,
+/// `_` and `.`, never starting with a dot (so never `.` or `..`).
+fn name_parts(file: &Path) -> Vec<String> {
+    let clean = |s: &str| {
+        let mut name: String = s
+            .chars()
+            .map(|c| {
+                if c.is_alphanumeric() || "-_.".contains(c) {
+                    c
+                } else {
+                    '_'
+                }
+            })
+            .collect();
+        if name.is_empty() || name.starts_with('.') {
+            name.insert(0, '_');
+        }
+        name
+    };
+    let stem = file
+        .file_stem()
+        .map_or("trajectory".into(), |s| s.to_string_lossy().into_owned());
+    let mut parts: Vec<String> = file
+        .parent()
+        .into_iter()
+        .flat_map(|p| p.components())
+        .filter_map(|c| match c {
+            std::path::Component::Normal(s) => Some(clean(&s.to_string_lossy())),
+            _ => None,
+        })
+        .collect();
+    parts.push(clean(&stem));
+    parts
 }
 
 fn write_analysis(
@@ -114,12 +257,14 @@ fn write_analysis(
     trajs: &[Trajectory],
     params: &AnalysisParams,
     plots: bool,
+    overwrite: bool,
 ) -> anyhow::Result<()> {
-    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     let report = analyze(trajs, params)?;
+    // Made only once there is something to put in it.
+    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     let json_path = dir.join("analysis.json");
     let json = serde_json::to_string_pretty(&report).context("cannot serialise the report")?;
-    std::fs::write(&json_path, json).with_context(|| format!("cannot write {}", json_path.display()))?;
+    experiment::output::write_file(&json_path, json.as_bytes(), overwrite)?;
     if plots {
         plot::report_plots(dir, &report, trajs)?;
     }

@@ -13,9 +13,12 @@ pub struct Args {
     out: PathBuf,
     #[arg(long, default_value_t = DemoParams::default().seed)]
     seed: u64,
-    /// Simulated seconds.
+    /// Simulated seconds; a day at most.
     #[arg(long, default_value_t = DemoParams::default().duration_s)]
     duration: f64,
+    /// Allow a run longer than a day.
+    #[arg(long)]
+    allow_long: bool,
     /// Worker threads for the reconstruction (default: every core).
     #[arg(long, default_value_t = 0)]
     threads: usize,
@@ -28,14 +31,21 @@ pub struct Args {
 }
 
 pub fn run(args: &Args) -> anyhow::Result<()> {
+    crate::limits::flag(
+        "duration",
+        config::limits::within(args.duration, 1e-3, f64::MAX, "simulated seconds, more than none"),
+    )?;
+    crate::limits::duration(args.duration, args.allow_long, "--duration")?;
     let params = DemoParams {
         seed: args.seed,
         duration_s: args.duration,
         threads: args.threads,
         overwrite: args.overwrite,
         progress: !args.quiet,
+        stop: crate::signals::stop()?,
         ..DemoParams::default()
     };
+    let _new_folders = crate::output::NewFolders::note(&args.out);
     let started = Instant::now();
     let s = demo(&params, &args.out)?;
     eprintln!(

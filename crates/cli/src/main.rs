@@ -5,12 +5,14 @@ mod analyze;
 mod calibrate;
 mod demo;
 mod inspect;
+mod limits;
 mod output;
 mod reconstruct;
 mod recover;
 mod report;
 mod review;
 mod robot;
+mod signals;
 mod sim_frames;
 mod simulate;
 mod validate;
@@ -85,6 +87,32 @@ impl ScenarioChoice {
             scenario.seed = seed;
         }
         scenario.validate()?;
+        Ok(scenario)
+    }
+
+    /// As `load`, with `--duration` (if given) in place of the scenario's;
+    /// a day at most unless `allow_long`, refused naming the flag or the
+    /// file, line and key that set it.
+    pub fn load_with_duration(
+        &self,
+        duration: Option<f64>,
+        allow_long: bool,
+    ) -> anyhow::Result<sim::Scenario> {
+        let mut scenario = self.load()?;
+        let place = match (duration, &self.config) {
+            (Some(d), _) => {
+                limits::flag(
+                    "duration",
+                    config::limits::within(d, 1e-3, f64::MAX, "simulated seconds, more than none"),
+                )?;
+                scenario.duration_s = d;
+                scenario.validate()?;
+                "--duration".to_string()
+            }
+            (None, Some(path)) => limits::config_place(path, "duration_s"),
+            (None, None) => format!("scenario {}: duration_s", self.name),
+        };
+        limits::duration(scenario.duration_s, allow_long, &place)?;
         Ok(scenario)
     }
 }

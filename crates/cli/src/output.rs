@@ -1,8 +1,9 @@
 //! Output folders: created if absent, and never written into when they
 //! already hold files unless the user asked for it, so that nothing recorded
-//! is overwritten by accident.
+//! is overwritten by accident; and a failed run leaves no new empty folder
+//! behind ([`NewFolders`]).
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 
@@ -11,9 +12,57 @@ pub fn prepare_dir(dir: &Path, overwrite: bool) -> anyhow::Result<()> {
     Ok(experiment::prepare_dir(dir, overwrite)?)
 }
 
+/// The folders a command is about to create for its `--out` (the folder
+/// and those of its parents that do not exist yet), removed again when the
+/// command ends if they are still empty, so a refused or failed run leaves
+/// nothing behind. Only empty folders go (a folder with anything in it is
+/// kept, whatever it holds), so nothing written is ever lost.
+pub struct NewFolders {
+    created: Vec<PathBuf>,
+}
+
+impl NewFolders {
+    /// Notes which of `dir` and its parents do not exist yet.
+    pub fn note(dir: &Path) -> Self {
+        let mut created = vec![];
+        let mut current = Some(dir);
+        while let Some(d) = current.filter(|d| !d.as_os_str().is_empty()) {
+            if std::fs::symlink_metadata(d).is_ok() {
+                break;
+            }
+            created.push(d.to_path_buf());
+            current = d.parent();
+        }
+        Self { created }
+    }
+}
+
+impl Drop for NewFolders {
+    fn drop(&mut self) {
+        // Deepest first: a parent empties only once its child has gone.
+        for dir in &self.created {
+            remove_empty_tree(dir);
+        }
+    }
+}
+
+/// Removes `dir` if it holds nothing but empty folders.
+fn remove_empty_tree(dir: &Path) {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return;
+    };
+    for entry in entries.flatten() {
+        if entry.file_type().is_ok_and(|t| t.is_dir()) {
+            remove_empty_tree(&entry.path());
+        }
+    }
+    let _ = std::fs::remove_dir(dir);
+}
+
 /// Writes an 8-bit grey image as PNG.
 pub fn write_grey_png(path: &Path, width: u32, height: u32, pixels: &[u8]) -> anyhow::Result<()> {
-    let file = std::fs::File::create(path).with_context(|| format!("cannot create {}", path.display()))?;
+    // Never through a link; the folder was checked for --overwrite already.
+    let file = recording::files::create_new(path, true)?;
     let mut encoder = png::Encoder::new(std::io::BufWriter::new(file), width, height);
     encoder.set_color(png::ColorType::Grayscale);
     encoder.set_depth(png::BitDepth::Eight);

@@ -144,12 +144,37 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     if !is_recording && !args.input.exists() {
         anyhow::bail!("{}: no such file or folder", args.input.display());
     }
+    let named_mcap = args
+        .input
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("mcap"));
+    if !is_recording && named_mcap && args.input.is_file() {
+        // Named as a recording: not footage to ask a scale for.
+        let size = std::fs::metadata(&args.input).map_or(0, |m| m.len());
+        anyhow::bail!(
+            "{}: not a recording: {}; walkertrack's recordings are what `simulate` and `robot` write \
+             (`walkertrack inspect FILE` describes one)",
+            args.input.display(),
+            if size == 0 {
+                "the file is empty".to_string()
+            } else {
+                format!("its {size} bytes do not start with the MCAP magic bytes")
+            }
+        );
+    }
+    if let Some(fps) = args.fps {
+        crate::limits::fps(fps)?;
+    }
+    if let Some(m_per_px) = args.m_per_px {
+        crate::limits::m_per_px(m_per_px)?;
+    }
     if is_recording && (args.m_per_px.is_some() || args.fps.is_some()) {
         anyhow::bail!(
             "{}: --m-per-px and --fps are for footage; a recording holds its own calibration",
             args.input.display()
         );
     }
+    let _new_folders = crate::output::NewFolders::note(&args.out);
     prepare_dir(&args.out, args.overwrite)?;
     // A folder of images is read where it is, each image decoded when a
     // pass needs it; a video (which ffmpeg reads only in order) is

@@ -68,11 +68,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         .unwrap_or_else(|| config.output_folder.join("run"));
     prepare_dir(&out, args.overwrite)?;
 
-    let stop = Arc::new(AtomicBool::new(false));
-    for signal in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
-        signal_hook::flag::register(signal, Arc::clone(&stop))
-            .context("cannot install the signal handlers")?;
-    }
+    let stop = crate::signals::stop_flag()?;
     let go = Arc::new(AtomicBool::new(args.start_when_acquired));
     if !args.start_when_acquired {
         let go = Arc::clone(&go);
@@ -167,6 +163,9 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         }
     };
     report(&outcome, &path);
+    // What the recording's /events says, where a person looks first.
+    let summary = serde_json::to_string_pretty(&outcome)? + "\n";
+    experiment::output::write_file(&out.join("summary.json"), summary.as_bytes(), args.overwrite)?;
     Ok(())
 }
 

@@ -46,10 +46,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     let mut sim = sim::Simulator::new(&scenario).context("cannot build the simulated world")?;
     prepare_dir(&args.out, args.overwrite)?;
     let truth_path = args.out.join("truth.csv");
-    let mut truth = std::io::BufWriter::new(
-        std::fs::File::create(&truth_path)
-            .with_context(|| format!("cannot create {}", truth_path.display()))?,
-    );
+    let mut truth = std::io::BufWriter::new(recording::files::create_new(&truth_path, args.overwrite)?);
     writeln!(truth, "{TRUTH_HEADER}")?;
     let (w, h) = sim.frame_size();
     let mut frame = Frame::new(w, h);

@@ -5,8 +5,7 @@
 
 use std::path::PathBuf;
 
-use anyhow::Context;
-use experiment::{simulate, tracker_params, Start};
+use experiment::{simulate_until, tracker_params, SimStopReason, Start};
 use geometry::Vec2;
 
 use crate::ScenarioChoice;
@@ -18,9 +17,12 @@ pub struct Args {
     scenario: String,
     #[arg(long)]
     seed: Option<u64>,
-    /// Simulated seconds (default: the scenario's).
+    /// Simulated seconds (default: the scenario's); a day at most.
     #[arg(long)]
     duration: Option<f64>,
+    /// Allow a run longer than a day (about 490 GB of recording a day).
+    #[arg(long)]
+    allow_long: bool,
     /// TOML file overriding the scenario's keys, and the tracker's under [tracker].
     #[arg(long, value_name = "FILE")]
     config: Option<PathBuf>,
@@ -60,28 +62,30 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         config: args.config.clone(),
         seed: args.seed,
     };
-    let mut scenario = choice.load()?;
-    if let Some(duration) = args.duration {
-        scenario.duration_s = duration;
-        scenario.validate()?;
-    }
+    let scenario = choice.load_with_duration(args.duration, args.allow_long)?;
     let params = tracker_params(&scenario, args.config.as_deref())?;
     let start = match (&args.start_pixel, args.acquire) {
         (Some((u, v)), _) => Start::Pixel(Vec2::new(*u, *v)),
         (None, true) => Start::Acquire,
         (None, false) => Start::Centre,
     };
-    let outcome = simulate(
+    let _new_folders = crate::output::NewFolders::note(&args.out);
+    let stop = crate::signals::stop()?;
+    let outcome = simulate_until(
         &scenario,
         &params,
         start,
         Some(&args.out),
         args.overwrite,
         !args.quiet,
+        &stop,
     )?;
     let summary = serde_json::to_string_pretty(&outcome)?;
-    std::fs::write(args.out.join("summary.json"), format!("{summary}\n"))
-        .with_context(|| format!("cannot write {}", args.out.join("summary.json").display()))?;
+    experiment::output::write_file(
+        &args.out.join("summary.json"),
+        format!("{summary}\n").as_bytes(),
+        args.overwrite,
+    )?;
     eprintln!(
         "walkertrack: {} frames, {} lost, walker {:.2} m, robot {:.2} m, max off-centre {:.0} px, {:.1} us per step",
         outcome.frames,
@@ -91,5 +95,13 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         outcome.max_offcentre_px,
         outcome.mean_step_us
     );
+    // Not a success: a script must not take a cut run for the whole one.
+    if outcome.stop_reason == SimStopReason::Interrupted {
+        anyhow::bail!(
+            "interrupted after {} frames: {} is finished and readable, summary.json says so",
+            outcome.frames,
+            args.out.join(experiment::RECORDING_FILE).display()
+        );
+    }
     Ok(())
 }

@@ -7,9 +7,9 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
-use experiment::validate::{validate, ValidateParams};
+use experiment::validate::{validate, ValidateParams, MAX_RUNS};
 
-use crate::ScenarioChoice;
+use crate::{limits, ScenarioChoice};
 
 #[derive(clap::Args)]
 pub struct Args {
@@ -22,9 +22,12 @@ pub struct Args {
     /// Seed of the generated walker; run k's world is seeded SEED + k.
     #[arg(long, default_value_t = ValidateParams::default().seed)]
     seed: u64,
-    /// Simulated seconds (default: the scenario's).
+    /// Simulated seconds (default: the scenario's); a day at most.
     #[arg(long)]
     duration: Option<f64>,
+    /// Allow runs longer than a day.
+    #[arg(long)]
+    allow_long: bool,
     /// TOML file overriding the scenario's keys, and the tracker's under [tracker].
     #[arg(long, value_name = "FILE")]
     config: Option<PathBuf>,
@@ -54,11 +57,17 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         config: args.config.clone(),
         seed: Some(args.seed),
     };
-    let mut scenario = choice.load()?;
-    if let Some(duration) = args.duration {
-        scenario.duration_s = duration;
-        scenario.validate()?;
-    }
+    // Before anything is generated or written.
+    limits::flag(
+        "runs",
+        config::limits::count_within(
+            args.runs as u64,
+            1,
+            MAX_RUNS as u64,
+            "each run is a whole experiment tracked and reconstructed (about a minute here); the paper's validation uses 10",
+        ),
+    )?;
+    let scenario = choice.load_with_duration(args.duration, args.allow_long)?;
     let tracker = experiment::tracker_params(&scenario, args.config.as_deref())?;
     let params = ValidateParams {
         runs: args.runs,
@@ -68,8 +77,10 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         keep_recordings: args.keep_recordings,
         overwrite: args.overwrite,
         progress: !args.quiet,
+        stop: crate::signals::stop()?,
         ..ValidateParams::default()
     };
+    let _new_folders = crate::output::NewFolders::note(&args.out);
     let started = Instant::now();
     let v = validate(&scenario, &tracker, &params, &args.out)?;
     let a = &v.aggregate;

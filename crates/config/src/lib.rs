@@ -2,7 +2,10 @@
 //! configuration (a scenario's overrides, `robot.toml`) is parsed raw with
 //! its spans (`toml::de::DeTable`) before it is validated into typed
 //! objects, so an error can say `file:line: key: message`; this crate turns
-//! byte offsets and dotted keys into those lines and keys.
+//! byte offsets and dotted keys into those lines and keys. It also holds the
+//! one range check every numeric input goes through (`limits`).
+
+pub mod limits;
 
 use toml::de::{DeTable, DeValue};
 

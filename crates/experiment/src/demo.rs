@@ -19,7 +19,7 @@ use serde::Serialize;
 use tracker::TrackerParams;
 
 use crate::report::Page;
-use crate::{simulate, ExperimentError, Start, RECORDING_FILE};
+use crate::{simulate_until, ExperimentError, SimStopReason, Start, Stop, RECORDING_FILE};
 
 /// What stops the demo or a validation: everything an experiment can fail
 /// on, and the analysis of its trajectories.
@@ -31,6 +31,16 @@ pub enum PipelineError {
     Analysis(#[from] AnalysisError),
     #[error("{what}: {message}")]
     Invalid { what: &'static str, message: String },
+    #[error(
+        "interrupted after {frames} frames: {} is finished and readable, {} says why it ended",
+        recording.display(),
+        summary.display()
+    )]
+    Interrupted {
+        frames: u64,
+        recording: std::path::PathBuf,
+        summary: std::path::PathBuf,
+    },
 }
 
 impl From<reconstruct::ReconstructError> for PipelineError {
@@ -78,7 +88,9 @@ pub struct Tracked {
 
 /// Runs the closed loop into `dir` (`recording.mcap`, `log.csv`), then
 /// reconstructs the recording with `threads` workers (0: every core) and
-/// puts the walker on the ground with each camera source.
+/// puts the walker on the ground with each camera source. Once `stop` is
+/// requested the loop ends cleanly, `dir/summary.json` says so, and the
+/// result is [`PipelineError::Interrupted`].
 pub fn track(
     scenario: &sim::Scenario,
     tracker: &TrackerParams,
@@ -86,8 +98,26 @@ pub fn track(
     overwrite: bool,
     threads: usize,
     progress: bool,
+    stop: &Stop,
 ) -> Result<Tracked, PipelineError> {
-    let simulation = simulate(scenario, tracker, Start::Centre, Some(dir), overwrite, progress)?;
+    let simulation = simulate_until(
+        scenario,
+        tracker,
+        Start::Centre,
+        Some(dir),
+        overwrite,
+        progress,
+        stop,
+    )?;
+    if simulation.stop_reason == SimStopReason::Interrupted {
+        let summary = dir.join("summary.json");
+        write_json(&summary, &simulation)?;
+        return Err(PipelineError::Interrupted {
+            frames: simulation.frames,
+            recording: dir.join(RECORDING_FILE),
+            summary,
+        });
+    }
     let bar = progress.then(|| frames_bar(simulation.frames, "reconstructing"));
     let tick = |n: u64| {
         if let Some(bar) = &bar {
@@ -206,6 +236,8 @@ pub struct DemoParams {
     pub threads: usize,
     pub overwrite: bool,
     pub progress: bool,
+    /// Ends the run early, cleanly (Ctrl-C, SIGTERM).
+    pub stop: Stop,
 }
 
 impl Default for DemoParams {
@@ -218,6 +250,7 @@ impl Default for DemoParams {
             threads: 0,
             overwrite: false,
             progress: false,
+            stop: Stop::new(),
         }
     }
 }
@@ -277,6 +310,7 @@ pub fn demo(params: &DemoParams, out: &Path) -> Result<DemoSummary, PipelineErro
         params.overwrite,
         params.threads,
         params.progress,
+        &params.stop,
     )?;
     let r = &tracked.reconstruction;
     output::write_all(r, out, &scenario.name)?;
@@ -335,11 +369,7 @@ pub fn write_json(path: &Path, value: &impl Serialize) -> Result<(), ExperimentE
         action: "serialising",
         source: e.into(),
     })?;
-    std::fs::write(path, text + "\n").map_err(|source| ExperimentError::Io {
-        path: path.to_path_buf(),
-        action: "writing",
-        source,
-    })
+    crate::output::write_file(path, (text + "\n").as_bytes(), true)
 }
 
 /// The PNG files of the demo's figures.

@@ -20,6 +20,11 @@ pub enum ExperimentError {
     Config { path: PathBuf, message: String },
     #[error("{path} already holds files; choose another --out folder, or pass --overwrite to replace them")]
     OutputOccupied { path: PathBuf },
+    #[error(
+        "{path} is a symbolic link in the output folder; walkertrack never writes through links, even \
+         with --overwrite: remove it, or choose another --out folder"
+    )]
+    OutputLink { path: PathBuf },
     #[error("--start-pixel {u},{v} is outside the {width_px}x{height_px} frame")]
     StartPixel {
         u: f64,

@@ -12,8 +12,10 @@ pub mod output;
 pub mod report;
 pub mod robot_run;
 pub mod simulate;
+mod stop;
 pub mod validate;
 
 pub use error::ExperimentError;
 pub use output::prepare_dir;
-pub use simulate::{simulate, tracker_params, Start, Summary, LOG_HEADER, RECORDING_FILE};
+pub use simulate::{simulate, simulate_until, tracker_params, Start, Summary, LOG_HEADER, RECORDING_FILE};
+pub use stop::{SimStopReason, Stop};

@@ -120,11 +120,7 @@ impl Page {
     /// Closes the page and writes it to `path`.
     pub fn write(mut self, path: &Path) -> Result<(), ExperimentError> {
         self.html += "</body></html>\n";
-        std::fs::write(path, &self.html).map_err(|source| ExperimentError::Io {
-            path: path.to_path_buf(),
-            action: "writing the report",
-            source,
-        })
+        crate::output::write_file(path, self.html.as_bytes(), true)
     }
 }
 

@@ -12,7 +12,7 @@ use serde::Serialize;
 use tracker::{RobotSetup, StepRecord, Tracker, TrackerParams};
 
 use crate::output::prepare_dir;
-use crate::ExperimentError;
+use crate::{ExperimentError, SimStopReason, Stop};
 
 /// What `summary.json` holds.
 #[derive(Debug, Serialize)]
@@ -34,6 +34,8 @@ pub struct Summary {
     /// Whether the robot's centre ever left the arena.
     pub left_arena: bool,
     pub frames_dropped: u64,
+    /// Why the run ended: its duration, or an interrupt (Ctrl-C, SIGTERM).
+    pub stop_reason: SimStopReason,
 }
 
 /// The tracker's parameters: defaults matched to the scenario's robot, then
@@ -116,6 +118,21 @@ pub fn simulate(
     overwrite: bool,
     progress: bool,
 ) -> Result<Summary, ExperimentError> {
+    simulate_until(scenario, params, start, out, overwrite, progress, &Stop::new())
+}
+
+/// As [`simulate`], ending early, cleanly, once `stop` is requested: the
+/// frames up to then are recorded, the recording finished with its footer
+/// and summary, and the summary says `interrupted`.
+pub fn simulate_until(
+    scenario: &sim::Scenario,
+    params: &TrackerParams,
+    start: Start,
+    out: Option<&Path>,
+    overwrite: bool,
+    progress: bool,
+    stop: &Stop,
+) -> Result<Summary, ExperimentError> {
     let mut world = sim::Simulator::new(scenario)?;
     let camera = *world.camera_model();
     let setup = RobotSetup {
@@ -158,7 +175,7 @@ pub fn simulate(
                 action: "writing the log",
                 source,
             };
-            let mut file = std::io::BufWriter::new(std::fs::File::create(&path).map_err(io)?);
+            let mut file = std::io::BufWriter::new(recording::files::create_new(&path, overwrite)?);
             writeln!(file, "{LOG_HEADER}").map_err(io)?;
             Some(file)
         }
@@ -178,7 +195,7 @@ pub fn simulate(
     let mut stats = Stats::default();
     let mut log_error = None;
     let mut record_error = None;
-    tracker::run(&mut world, &mut tracker, |observation, world| {
+    let ended = tracker::run(&mut world, &mut tracker, |observation, world| {
         let record = observation.record;
         let truth = world.last_truth().copied();
         if let Some(writer) = &mut recorder {
@@ -200,8 +217,13 @@ pub fn simulate(
         if let Some(bar) = &bar {
             bar.inc(1);
         }
-        true
+        !stop.requested()
     })?;
+    let stop_reason = if ended == tracker::RunEnd::Stopped && stop.requested() {
+        SimStopReason::Interrupted
+    } else {
+        SimStopReason::Duration
+    };
     if let Some(bar) = bar {
         bar.finish_and_clear();
     }
@@ -236,6 +258,7 @@ pub fn simulate(
         max_step_us: stats.max_step_us,
         left_arena: stats.left_arena,
         frames_dropped: world.frames_dropped(),
+        stop_reason,
     })
 }
 

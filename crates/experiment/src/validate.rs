@@ -36,7 +36,7 @@ use tracker::TrackerParams;
 
 use crate::demo::{points, track, trajectory, write_json, BySource, PipelineError};
 use crate::report::Page;
-use crate::{prepare_dir, ExperimentError, RECORDING_FILE};
+use crate::{prepare_dir, ExperimentError, Stop, RECORDING_FILE};
 
 /// The validation's parameters.
 #[derive(Debug, Clone, PartialEq)]
@@ -56,6 +56,9 @@ pub struct ValidateParams {
     pub keep_recordings: bool,
     pub overwrite: bool,
     pub progress: bool,
+    /// Ends the validation early, cleanly (Ctrl-C, SIGTERM): no new run
+    /// starts, the runs under way finish their recordings.
+    pub stop: Stop,
 }
 
 impl Default for ValidateParams {
@@ -69,6 +72,7 @@ impl Default for ValidateParams {
             keep_recordings: false,
             overwrite: false,
             progress: false,
+            stop: Stop::new(),
         }
     }
 }
@@ -186,6 +190,10 @@ struct RunData {
     fused_report: Report,
 }
 
+/// The most runs a validation takes: beyond that the work is days, and the
+/// spread of the figures is long known.
+pub const MAX_RUNS: usize = 1000;
+
 /// Runs the validation of `scenario` into `out`.
 pub fn validate(
     scenario: &sim::Scenario,
@@ -197,6 +205,16 @@ pub fn validate(
         return Err(PipelineError::Invalid {
             what: "--runs",
             message: "needs at least one run".into(),
+        });
+    }
+    if params.runs > MAX_RUNS {
+        return Err(PipelineError::Invalid {
+            what: "--runs",
+            message: format!(
+                "{} is more than {MAX_RUNS}: each run is a whole experiment tracked and reconstructed \
+                 (about a minute here), and the paper's validation uses 10",
+                params.runs
+            ),
         });
     }
     scenario.validate()?;
@@ -230,7 +248,7 @@ pub fn validate(
         for _ in 0..threads.min(params.runs) {
             scope.spawn(|| loop {
                 let k = next.fetch_add(1, Ordering::Relaxed);
-                if k >= params.runs {
+                if k >= params.runs || params.stop.requested() {
                     break;
                 }
                 let run = one_run(
@@ -357,7 +375,8 @@ fn generate(scenario: &sim::Scenario, seed: u64, file: &Path) -> Result<Vec<[f64
         action: "writing the generated trajectory",
         source,
     };
-    let mut w = std::io::BufWriter::new(std::fs::File::create(file).map_err(io)?);
+    let created = recording::files::create_new(file, true).map_err(ExperimentError::from)?;
+    let mut w = std::io::BufWriter::new(created);
     writeln!(w, "t,x,y").map_err(io)?;
     for (t, p) in &samples {
         writeln!(w, "{t:.7},{:.9},{:.9}", p.x, p.y).map_err(io)?;
@@ -393,7 +412,7 @@ fn one_run(
         ..ReplayParams::default()
     });
     let dir = out.join("runs").join(format!("run-{:02}", k + 1));
-    let tracked = track(&scenario, tracker, &dir, params.overwrite, 1, false)?;
+    let tracked = track(&scenario, tracker, &dir, params.overwrite, 1, false, &params.stop)?;
     let r = &tracked.reconstruction;
     reconstruct::output::write_all(r, &dir, &format!("{}-run-{}", base.name, k + 1))?;
     if !params.keep_recordings {

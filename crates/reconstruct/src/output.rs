@@ -6,7 +6,6 @@
 //! never filled in, they are listed in `reconstruction.json` and appear in
 //! `camera.csv`, which has every frame.
 
-use std::io::Write;
 use std::path::Path;
 
 use serde::Serialize;
@@ -29,20 +28,11 @@ fn flag_name(flag: WalkerFlag) -> &'static str {
     }
 }
 
+/// Under a temporary name, renamed into place, never through a link
+/// (`recording::files`); the output folder was checked before the run, so
+/// a file of the same name is walkertrack's and is replaced.
 fn write_file(dir: &Path, name: &str, text: &str) -> Result<(), ReconstructError> {
-    let path = dir.join(name);
-    let mut file = std::fs::File::create(&path).map_err(|source| ReconstructError::Io {
-        path: path.clone(),
-        action: "creating",
-        source,
-    })?;
-    file.write_all(text.as_bytes())
-        .and_then(|()| file.flush())
-        .map_err(|source| ReconstructError::Io {
-            path,
-            action: "writing",
-            source,
-        })
+    Ok(recording::files::write_atomic(&dir.join(name), text.as_bytes(), true)?)
 }
 
 /// `t,x,y` (s, m), then the frame index, the flag, the detection's

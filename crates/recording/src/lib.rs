@@ -19,6 +19,7 @@ pub mod channels;
 mod chunk;
 mod damage;
 mod error;
+pub mod files;
 mod inspect;
 pub mod messages;
 mod open;

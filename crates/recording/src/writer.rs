@@ -16,7 +16,7 @@
 //! offline pipeline needs) in zstd-compressed chunks: about 1.5x smaller on
 //! textured floors at well under a millisecond per frame.
 
-use std::fs::{File, OpenOptions};
+use std::fs::File;
 use std::io::{BufWriter, Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
@@ -160,23 +160,15 @@ impl RecordingWriter<File> {
         metadata: &RunMetadata,
         options: WriterOptions,
     ) -> Result<Self, RecordingError> {
-        let mut open = OpenOptions::new();
-        open.write(true);
-        if options.overwrite {
-            open.create(true).truncate(true);
-        } else {
-            open.create_new(true);
+        // Never through a symbolic link, even with overwrite: a link's
+        // target may be a recording of its own (crate::files).
+        let is_plain_file = std::fs::symlink_metadata(path).is_ok_and(|m| m.is_file());
+        if is_plain_file && !options.overwrite {
+            return Err(RecordingError::Exists {
+                path: path.to_path_buf(),
+            });
         }
-        let file = open.open(path).map_err(|source| match source.kind() {
-            std::io::ErrorKind::AlreadyExists => RecordingError::Exists {
-                path: path.to_path_buf(),
-            },
-            _ => RecordingError::Io {
-                path: path.to_path_buf(),
-                action: "creating the recording",
-                source,
-            },
-        })?;
+        let file = crate::files::create_new(path, options.overwrite)?;
         Self::with_sink(file, path, metadata, options)
     }
 }

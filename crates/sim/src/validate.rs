@@ -30,6 +30,27 @@ pub(crate) fn non_negative(field: &str, value: f64) -> Result<(), SimError> {
     }
 }
 
+/// `value` must be finite and within `min..=max`, for the reason `why`
+/// (the one range check, `config::limits`).
+pub(crate) fn within(field: &str, value: f64, min: f64, max: f64, why: &'static str) -> Result<(), SimError> {
+    config::limits::within(value, min, max, why)
+        .map(|_| ())
+        .map_err(|e| SimError::invalid(field, e.to_string()))
+}
+
+/// A walker's speed, m/s: the fastest ants run about 1 m/s; twice that is
+/// no millimetric walker, and no robot of this kind follows it.
+pub(crate) fn walker_speed(field: &str, value: f64) -> Result<(), SimError> {
+    positive(field, value)?;
+    within(
+        field,
+        value,
+        0.0,
+        2.0,
+        "m/s; the fastest ants run about 1 m/s, and the robot follows a millimetric walker",
+    )
+}
+
 /// `value` must be finite.
 pub(crate) fn finite(field: &str, value: f64) -> Result<(), SimError> {
     if value.is_finite() {

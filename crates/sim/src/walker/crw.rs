@@ -37,7 +37,7 @@
 use super::{is_later, WalkerModel, WalkerState};
 use crate::error::SimError;
 use crate::rng::{stream_rng, Stream};
-use crate::validate::{non_negative, positive};
+use crate::validate::{non_negative, positive, walker_speed};
 use geometry::{wrap_angle, Pose2, Vec2};
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
@@ -80,7 +80,7 @@ impl Default for CrwParams {
 
 impl CrwParams {
     pub fn validate(&self) -> Result<(), SimError> {
-        positive("walker.speed_m_s", self.speed_m_s)?;
+        walker_speed("walker.speed_m_s", self.speed_m_s)?;
         non_negative("walker.speed_cv", self.speed_cv)?;
         non_negative("walker.heading_diffusion_rad2_s", self.heading_diffusion_rad2_s)?;
         non_negative("walker.pause_rate_per_s", self.pause_rate_per_s)?;

@@ -26,7 +26,7 @@
 use super::{is_later, WalkerModel, WalkerState};
 use crate::error::SimError;
 use crate::rng::{stream_rng, Stream};
-use crate::validate::positive;
+use crate::validate::{positive, walker_speed};
 use geometry::{wrap_angle, Pose2, Vec2};
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
@@ -58,7 +58,7 @@ impl Default for LevyParams {
 
 impl LevyParams {
     pub fn validate(&self) -> Result<(), SimError> {
-        positive("walker.speed_m_s", self.speed_m_s)?;
+        walker_speed("walker.speed_m_s", self.speed_m_s)?;
         if !(self.mu > 1.0 && self.mu <= 3.0) {
             return Err(SimError::invalid(
                 "walker.mu",

@@ -10,8 +10,9 @@
 //!   with `#` are skipped anywhere.
 //! - **yupi Trajectory JSON** (as yupi's `JSONSerializer` writes it for
 //!   `Trajectory.save(..., file_type="json")`): an object with `"axes"` (a list of
-//!   per-axis coordinate lists; the first two are x and y, further axes are
-//!   ignored) and either `"t"` (a list of times) or `"dt"` with an optional
+//!   per-axis coordinate lists: exactly two, x and y; a 3-D trajectory is
+//!   refused, as `analyze` refuses it, since dropping an axis would replay a
+//!   projection nobody asked for) and either `"t"` (a list of times) or `"dt"` with an optional
 //!   `"t_0"` (default 0), giving `t_i = t_0 + i dt`. A non-null `"t"` wins
 //!   over `"dt"`. Other keys (`"id"`, `"diff_est"`, `"lazy"`, ...) are
 //!   ignored. Units are taken as metres and seconds.
@@ -49,6 +50,8 @@
 //! Failure cases, all [`SimError::ReplayParse`] naming file, line and field
 //! (for JSON the field is the top-level key, and the line that of the
 //! syntax error or of the key): a value that is not a number or not finite,
+//! a coordinate beyond `MAX_COORDINATE_M` (a unit error: pixels or
+//! micrometres read as metres),
 //! time not strictly increasing, a missing column or key, a row with the
 //! wrong number of fields, axes of different lengths, an empty file, fewer
 //! than 2 samples, malformed JSON. An unreadable file is [`SimError::Io`].
@@ -58,6 +61,7 @@
 use super::{is_later, WalkerModel, WalkerState};
 use crate::error::SimError;
 use crate::validate::positive;
+use config::limits;
 use geometry::{wrap_angle, Pose2, Vec2};
 use std::path::{Path, PathBuf};
 
@@ -124,6 +128,19 @@ impl ReplayParams {
             _ => Ok(()),
         }
     }
+}
+
+/// The largest coordinate a replay accepts, metres: the robot follows a
+/// walker over a floor of many square metres, not kilometres; a larger
+/// number is a unit error (pixels, micrometres) or damage, and would make a
+/// run whose walker leaves every floor at once.
+pub const MAX_COORDINATE_M: f64 = 1000.0;
+
+const COORDINATE_WHY: &str = "beyond 1000 m from the origin: coordinates are metres on a floor \
+                              (pixels or micrometres taken as metres?)";
+
+fn plausible_coordinate(v: f64) -> bool {
+    v.is_finite() && v.abs() <= MAX_COORDINATE_M
 }
 
 /// A trajectory as read from a file: at least two samples, times finite and
@@ -272,6 +289,16 @@ fn parse_csv(text: &str, path: &Path) -> Result<Track, SimError> {
             };
         }
         let [t, x, y] = value;
+        for (v, name) in [(x, "x"), (y, "y")] {
+            if !plausible_coordinate(v) {
+                return Err(parse_error(
+                    path,
+                    line,
+                    name,
+                    format!("{}: {COORDINATE_WHY}", limits::number(v)),
+                ));
+            }
+        }
         if let Some(&prev) = times_s.last() {
             if t <= prev {
                 return Err(parse_error(
@@ -446,9 +473,9 @@ fn parse_json(text: &str, path: &Path, pixels_per_m: f64) -> Result<Track, SimEr
 fn trajectory_track(raw: YupiTrajectory, path: &Path, keys: &JsonKeys) -> Result<Track, SimError> {
     let axes_line = keys.line_of("axes");
     let axes_err = |message: String| parse_error(path, axes_line, "axes", message);
-    if raw.axes.len() < 2 {
+    if raw.axes.len() != 2 {
         return Err(axes_err(format!(
-            "{} axis/axes: the walker needs x and y",
+            "{} axis/axes: a walker on the floor has exactly two, x and y (a 3-D trajectory is not replayed)",
             raw.axes.len()
         )));
     }
@@ -461,6 +488,15 @@ fn trajectory_track(raw: YupiTrajectory, path: &Path, keys: &JsonKeys) -> Result
     }
     if n < 2 {
         return Err(axes_err(format!("{n} point(s): a trajectory needs at least 2")));
+    }
+    for (axis, name) in raw.axes.iter().zip(["x", "y"]) {
+        if let Some((i, &v)) = axis.iter().enumerate().find(|(_, v)| !plausible_coordinate(**v)) {
+            return Err(axes_err(format!(
+                "{name}[{i}] = {}: {}",
+                limits::number(v),
+                COORDINATE_WHY
+            )));
+        }
     }
     let points = raw.axes[0]
         .iter()

@@ -162,7 +162,18 @@ fn heading_ignores_jitter_and_holds_through_pauses() {
 #[test]
 fn yupi_trajectory_json_with_dt_or_t() {
     let path = PathBuf::from("walk.json");
-    let with_dt = r#"{"axes": [[0.0, 0.1, 0.3], [0, 0.2, 0.2], [9, 9, 9]], "id": "ant 3",
+    let three_d = r#"{"axes": [[0.0, 0.1], [0, 0.2], [9, 9]], "dt": 0.5}"#;
+    let e = parse_track(three_d, &path, 6300.0).unwrap_err().to_string();
+    assert!(e.contains("3 axis/axes") && e.contains("exactly two"), "{e}");
+    let far = r#"{"axes": [[0.0, 1e308], [0, 0.2]], "dt": 0.5}"#;
+    let e = parse_track(far, &path, 6300.0).unwrap_err().to_string();
+    assert!(e.contains("x[1] = 1e308") && e.contains("1000 m"), "{e}");
+    let e = parse_track("t,x,y\n0,0,0\n1,0,2e5\n", Path::new("w.csv"), 6300.0)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains(":3") || e.contains("line 3"), "{e}");
+    assert!(e.contains("1000 m"), "{e}");
+    let with_dt = r#"{"axes": [[0.0, 0.1, 0.3], [0, 0.2, 0.2]], "id": "ant 3",
         "diff_est": {"method": 0, "window_type": 0, "accuracy": 1}, "dt": 0.5, "t_0": 2.0}"#;
     let t = parse_track(with_dt, &path, 6300.0).unwrap();
     assert_eq!(t.times_s(), &[2.0, 2.5, 3.0]);
@@ -249,7 +260,12 @@ fn malformed_json_names_line_and_field() {
             "axes",
             "axis 1 has 1 values",
         ),
-        ("{\"dt\": 1, \"axes\": [[0, 1]]}", 1, "axes", "needs x and y"),
+        (
+            "{\"dt\": 1, \"axes\": [[0, 1]]}",
+            1,
+            "axes",
+            "exactly two, x and y",
+        ),
         ("{\"dt\": 1, \"axes\": [[0], [0]]}", 1, "axes", "at least 2"),
         ("{\"axes\": [[0, 1], [0, 1]]}", 1, "t", "no time data"),
         ("{\"axes\": [[0, 1], [0, 1]],\n\"dt\": -1}", 2, "dt", "positive"),

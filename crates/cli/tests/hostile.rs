@@ -1,0 +1,423 @@
+//! Issue 20's hostile user, through the binary: outputs that cannot hurt
+//! (distinct `--separate` folders, nothing written outside `--out` or
+//! through a link, no empty folder left by a failed run), numbers refused
+//! with their reason before any work, messages that name the real problem,
+//! and Ctrl-C ending a run cleanly. Each case is small: seconds, not minutes.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn walkertrack(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_walkertrack"))
+        .args(args)
+        .output()
+        .expect("the binary runs")
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("walkertrack-hostile-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+/// A seeded random walk as `t,x,y` (s, m): 400 points at 30 fps.
+fn walk_csv(path: &Path, seed: u64) {
+    let mut state = seed
+        .wrapping_mul(6364136223846793005)
+        .wrapping_add(1442695040888963407);
+    let mut next = || {
+        state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+    };
+    let (mut x, mut y, mut heading) = (0.0f64, 0.0f64, 0.0f64);
+    let mut text = String::from("t,x,y\n");
+    for k in 0..400 {
+        text += &format!("{:.6},{x:.6},{y:.6}\n", k as f64 / 30.0);
+        heading += 0.6 * next();
+        x += 0.0006 * heading.cos();
+        y += 0.0006 * heading.sin();
+    }
+    std::fs::create_dir_all(path.parent().unwrap()).unwrap();
+    std::fs::write(path, text).unwrap();
+}
+
+/// Refused, with a message containing every one of `parts`, and `out`
+/// never created.
+fn refused(args: &[&str], parts: &[&str], out: &Path) -> String {
+    let o = walkertrack(args);
+    let e = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{args:?}: {e}");
+    for part in parts {
+        assert!(e.contains(part), "{args:?}: `{part}` not in: {e}");
+    }
+    assert!(!e.contains("panicked"), "{e}");
+    assert!(!out.exists(), "{args:?} left {}", out.display());
+    e
+}
+
+#[test]
+fn separate_inputs_get_distinct_folders_inside_out() {
+    let dir = scratch("separate");
+    let (a, b) = (dir.join("a/trajectory.csv"), dir.join("b/trajectory.csv"));
+    walk_csv(&a, 1);
+    walk_csv(&b, 2);
+    let out = dir.join("o");
+    let o = walkertrack(&[
+        "analyze",
+        s(&a),
+        s(&b),
+        "--separate",
+        "--no-plots",
+        "--out",
+        s(&out),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let one = std::fs::read_to_string(out.join("a-trajectory/analysis.json")).unwrap();
+    let two = std::fs::read_to_string(out.join("b-trajectory/analysis.json")).unwrap();
+    assert_ne!(one, two, "each input has its own analysis");
+
+    // A stem of `..` stays inside --out.
+    let dots = dir.join("...csv");
+    walk_csv(&dots, 3);
+    let out = dir.join("inner/o");
+    let o = walkertrack(&["analyze", s(&dots), "--separate", "--no-plots", "--out", s(&out)]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(!dir.join("inner/analysis.json").exists(), "written outside --out");
+    assert!(out.join("_../analysis.json").exists());
+
+    // The same file twice cannot be told apart: refused before any work.
+    let out = dir.join("twice");
+    refused(
+        &["analyze", s(&a), s(&a), "--separate", "--out", s(&out)],
+        &["--separate", "would both be written to", "give each file once"],
+        &out,
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[cfg(unix)]
+#[test]
+fn outputs_that_are_links_are_refused_even_with_overwrite() {
+    let dir = scratch("links");
+    let input = dir.join("walk.csv");
+    walk_csv(&input, 4);
+    let precious = dir.join("precious.json");
+    std::fs::write(&precious, "the user's own").unwrap();
+    let out = dir.join("o");
+    std::fs::create_dir_all(&out).unwrap();
+    std::os::unix::fs::symlink(&precious, out.join("analysis.json")).unwrap();
+    for overwrite in [false, true] {
+        let mut args = vec!["analyze", s(&input), "--no-plots", "--out", s(&out)];
+        if overwrite {
+            args.push("--overwrite");
+        }
+        let o = walkertrack(&args);
+        assert!(!o.status.success());
+        let e = stderr(&o);
+        let expected = if overwrite {
+            "symbolic link"
+        } else {
+            "already holds files"
+        };
+        assert!(e.contains(expected), "{e}");
+    }
+    assert_eq!(std::fs::read_to_string(&precious).unwrap(), "the user's own");
+
+    // A dangling link in a simulate folder: its target is never created.
+    let sim_out = dir.join("sim");
+    std::fs::create_dir_all(&sim_out).unwrap();
+    let target = dir.join("created-through-the-link");
+    std::os::unix::fs::symlink(&target, sim_out.join("summary.json")).unwrap();
+    let o = walkertrack(&[
+        "simulate",
+        "--scenario",
+        "atta",
+        "--duration",
+        "0.2",
+        "--out",
+        s(&sim_out),
+        "--overwrite",
+        "--quiet",
+    ]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("symbolic link"), "{}", stderr(&o));
+    assert!(!target.exists());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn overwrite_replaces_files_whole_and_leaves_no_temporary_file() {
+    let dir = scratch("overwrite");
+    let input = dir.join("walk.csv");
+    walk_csv(&input, 5);
+    let out = dir.join("o");
+    for _ in 0..2 {
+        let o = walkertrack(&[
+            "analyze",
+            s(&input),
+            "--no-plots",
+            "--out",
+            s(&out),
+            "--overwrite",
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+    }
+    let names: Vec<String> = std::fs::read_dir(&out)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert_eq!(names, ["analysis.json"]);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn absurd_numbers_are_refused_with_their_reason_before_any_work() {
+    let dir = scratch("limits");
+    let out = dir.join("never");
+    let o = s(&out);
+    refused(
+        &[
+            "simulate",
+            "--scenario",
+            "atta",
+            "--duration",
+            "1e300",
+            "--out",
+            o,
+        ],
+        &["--duration", "1e300 s is longer than a day", "--allow-long"],
+        &out,
+    );
+    refused(
+        &["simulate", "--scenario", "atta", "--duration", "NaN", "--out", o],
+        &["--duration", "not a finite number"],
+        &out,
+    );
+    let config = dir.join("long.toml");
+    std::fs::write(&config, "# a long one\nduration_s = 1e12\n").unwrap();
+    refused(
+        &[
+            "simulate",
+            "--scenario",
+            "atta",
+            "--config",
+            s(&config),
+            "--out",
+            o,
+        ],
+        &["long.toml:2: duration_s", "longer than a day"],
+        &out,
+    );
+    let fast = dir.join("fast.toml");
+    std::fs::write(&fast, "[walker]\nmodel = \"crw\"\nspeed_m_s = 1e6\n").unwrap();
+    let e = refused(
+        &["simulate", "--scenario", "atta", "--config", s(&fast), "--out", o],
+        &["speed_m_s", "1e6", "1 m/s"],
+        &out,
+    );
+    assert!(e.contains("fast.toml:3"), "{e}");
+    refused(
+        &["validate", "--scenario", "lcd", "--runs", "100000000", "--out", o],
+        &["--runs", "100000000 is outside 1 to 1000"],
+        &out,
+    );
+    let walk = dir.join("walk.csv");
+    walk_csv(&walk, 6);
+    refused(
+        &["analyze", s(&walk), "--bins", "4000000000", "--out", o],
+        &["--bins", "outside 1 to 100000"],
+        &out,
+    );
+    refused(
+        &["analyze", s(&walk), "--dt", "1e-9", "--out", o],
+        &["--dt", "1e-9 is outside"],
+        &out,
+    );
+    let frames = dir.join("frames");
+    std::fs::create_dir_all(&frames).unwrap();
+    refused(
+        &[
+            "reconstruct",
+            s(&frames),
+            "--fps",
+            "1e9",
+            "--m-per-px",
+            "0.0006",
+            "--out",
+            o,
+        ],
+        &["--fps", "1e9 is outside 0.1 to 1000"],
+        &out,
+    );
+    refused(
+        &[
+            "reconstruct",
+            s(&frames),
+            "--fps",
+            "30",
+            "--m-per-px",
+            "1e300",
+            "--out",
+            o,
+        ],
+        &["--m-per-px", "1e300 is outside"],
+        &out,
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn replay_files_with_absurd_coordinates_or_three_axes_are_refused() {
+    let dir = scratch("replay");
+    let out = dir.join("never");
+    let far = dir.join("far.csv");
+    std::fs::write(&far, "t,x,y\n0,0,0\n1,1e308,0\n2,0,0\n").unwrap();
+    refused(
+        &[
+            "simulate",
+            "--scenario",
+            &format!("replay:{}", s(&far)),
+            "--out",
+            s(&out),
+        ],
+        &["far.csv:3", "x", "1000 m"],
+        &out,
+    );
+    let three = dir.join("three.json");
+    std::fs::write(
+        &three,
+        r#"{"axes": [[0, 0.01, 0.02], [0, 0, 0.01], [0, 0, 0]], "dt": 0.1}"#,
+    )
+    .unwrap();
+    refused(
+        &[
+            "simulate",
+            "--scenario",
+            &format!("replay:{}", s(&three)),
+            "--out",
+            s(&out),
+        ],
+        &["3 axis/axes", "exactly two"],
+        &out,
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_file_named_mcap_that_is_not_a_recording_is_called_so() {
+    let dir = scratch("mcap");
+    let out = dir.join("never");
+    let empty = dir.join("empty.mcap");
+    std::fs::write(&empty, b"").unwrap();
+    refused(
+        &["reconstruct", s(&empty), "--out", s(&out)],
+        &["not a recording", "the file is empty"],
+        &out,
+    );
+    let random = dir.join("random.mcap");
+    std::fs::write(
+        &random,
+        (0..4096u32).map(|i| (i * 7919 % 251) as u8).collect::<Vec<u8>>(),
+    )
+    .unwrap();
+    let e = refused(
+        &["reconstruct", s(&random), "--out", s(&out)],
+        &["not a recording", "MCAP magic bytes"],
+        &out,
+    );
+    assert!(!e.contains("--m-per-px"), "{e}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_failed_run_leaves_no_new_empty_folder() {
+    let dir = scratch("failed");
+    let frames = dir.join("still");
+    std::fs::create_dir_all(&frames).unwrap();
+    // One image, nothing that moves: reconstruct fails after --out was made.
+    let pixels = vec![128u8; 64 * 64];
+    let file = std::fs::File::create(frames.join("000.png")).unwrap();
+    let mut encoder = png::Encoder::new(file, 64, 64);
+    encoder.set_color(png::ColorType::Grayscale);
+    encoder.write_header().unwrap().write_image_data(&pixels).unwrap();
+    let out = dir.join("new/deeper");
+    let o = walkertrack(&[
+        "reconstruct",
+        s(&frames),
+        "--fps",
+        "30",
+        "--m-per-px",
+        "0.0006",
+        "--out",
+        s(&out),
+        "--quiet",
+    ]);
+    assert!(!o.status.success());
+    assert!(!dir.join("new").exists(), "{}", stderr(&o));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[cfg(unix)]
+#[test]
+fn ctrl_c_ends_simulate_cleanly_with_its_recording_and_summary() {
+    let dir = scratch("sigint");
+    let out = dir.join("run");
+    let child = Command::new(env!("CARGO_BIN_EXE_walkertrack"))
+        .args([
+            "simulate",
+            "--scenario",
+            "atta",
+            "--duration",
+            "600",
+            "--quiet",
+            "--out",
+            s(&out),
+        ])
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Until the loop runs: the log has rows.
+    let log = out.join("log.csv");
+    let started = std::time::Instant::now();
+    while std::fs::read_to_string(&log).map_or(0, |t| t.lines().count()) < 40 {
+        assert!(started.elapsed().as_secs() < 60, "the run did not start");
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    let killed = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(killed.success());
+    let o = child.wait_with_output().unwrap();
+    let e = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{e}");
+    assert!(e.contains("interrupted after"), "{e}");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["stop_reason"], "interrupted");
+    let frames = summary["frames"].as_u64().unwrap();
+    assert!(frames > 0 && frames < 18_000);
+    // The recording is whole: footer, summary, every frame.
+    let o = walkertrack(&["inspect", "--json", s(&out.join("recording.mcap"))]);
+    let text = String::from_utf8_lossy(&o.stdout);
+    let inspected: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let first = if inspected.is_array() {
+        &inspected[0]
+    } else {
+        &inspected
+    };
+    assert_eq!(first["complete"], true, "{text}");
+    assert_eq!(first["frames"].as_u64(), Some(frames), "{text}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
