@@ -30,6 +30,14 @@
 //!    corners (assignment and fit done twice). The residuals' variance
 //!    gives the covariance of `(a, b)`, hence the standard deviation of `s`
 //!    and of `m_per_px` (which also carries the square size's own).
+//! 5. The board must be one (a picture of noise or of a floor has hundreds
+//!    of saddles, and some fall near any lattice): the corners fill the
+//!    grid they span (`min_grid_fill`), sit on it to `max_rms_cells`, and the
+//!    squares between them alternate dark and light as a checkerboard's do
+//!    (`min_parity_fraction` of the squares on the right side of the mean,
+//!    with a contrast of `min_contrast` grey levels); given the pattern
+//!    (inner corners per row and column), the grid found must be that size,
+//!    so a board partly out of view or covered is refused, not measured.
 //!
 //! **Ruler.** Two pixels `p_1`, `p_2` the user marks on the ends of a known
 //! length `d`: `m_per_px = d / |p_2 - p_1|`, with standard deviation
@@ -60,11 +68,27 @@ pub struct CheckerboardParams {
     pub max_lattice_residual: f64,
     /// Fewest inner corners accepted.
     pub min_corners: usize,
+    /// The board's inner corners `(per row, per column)`, in either
+    /// orientation; `None`: any board size, a partial board accepted.
+    pub pattern: Option<(u32, u32)>,
+    /// Fewest of the grid points the corners span that must hold a corner.
+    pub min_grid_fill: f64,
+    /// Largest RMS distance of the corners from the fitted lattice, cells.
+    pub max_rms_cells: f64,
+    /// Fewest of the squares between the corners whose shade is the
+    /// checkerboard's (dark and light alternating).
+    pub min_parity_fraction: f64,
+    /// Smallest difference of the dark and the light squares' mean, grey
+    /// levels.
+    pub min_contrast: f64,
 }
 
 impl Default for CheckerboardParams {
     /// 25 mm squares, 1.5 px blur, 25 % of the strongest response, 0.25
-    /// cells, 9 corners (a 3 x 3 patch of the board at least).
+    /// cells, 9 corners (a 3 x 3 patch of the board at least); any pattern;
+    /// 90 % of the grid filled, corners within 0.05 cells RMS (a printed
+    /// board's are within 0.01), 95 % of the squares alternating, 20 grey
+    /// levels between dark and light.
     fn default() -> Self {
         Self {
             square_m: 0.025,
@@ -73,6 +97,11 @@ impl Default for CheckerboardParams {
             min_response_fraction: 0.25,
             max_lattice_residual: 0.25,
             min_corners: 9,
+            pattern: None,
+            min_grid_fill: 0.9,
+            max_rms_cells: 0.05,
+            min_parity_fraction: 0.95,
+            min_contrast: 20.0,
         }
     }
 }
@@ -278,6 +307,14 @@ fn refine(image: &Image, start: Vec2, half_window: i32) -> Option<Vec2> {
     None
 }
 
+/// How far from the image's edge corners are looked for, pixels: the
+/// suppression window and the refinement's.
+fn detection_margin(params: &CheckerboardParams) -> usize {
+    let suppress = (2.0 * params.blur_sigma_px).ceil().max(2.0) as usize;
+    let half_window = (1.5 * params.blur_sigma_px).round().max(2.0) as usize;
+    suppress + half_window + 1
+}
+
 /// The inner corners: thresholded local maxima of the saddle response,
 /// refined to sub-pixel.
 fn detect_corners(image: &Image, params: &CheckerboardParams) -> Vec<Vec2> {
@@ -289,7 +326,7 @@ fn detect_corners(image: &Image, params: &CheckerboardParams) -> Vec<Vec2> {
     let threshold = strongest * params.min_response_fraction as f32;
     let suppress = (2.0 * params.blur_sigma_px).ceil().max(2.0) as usize;
     let half_window = (1.5 * params.blur_sigma_px).round().max(2.0) as i32;
-    let margin = suppress + half_window as usize + 1;
+    let margin = detection_margin(params);
     let (w, h) = (image.width, image.height);
     let mut corners: Vec<Vec2> = Vec::new();
     for y in margin..h.saturating_sub(margin) {
@@ -352,7 +389,11 @@ struct Lattice {
 
 impl Lattice {
     fn at(&self, i: i32, j: i32) -> Vec2 {
-        let (i, j) = (f64::from(i), f64::from(j));
+        self.at_cells(f64::from(i), f64::from(j))
+    }
+
+    /// The image point at lattice coordinates `(i, j)`, fractional.
+    fn at_cells(&self, i: f64, j: f64) -> Vec2 {
         Vec2::new(
             self.origin.x + self.a * i - self.b * j,
             self.origin.y + self.b * i + self.a * j,
@@ -520,6 +561,7 @@ pub fn find_checkerboard(
         });
     }
     let s = lattice.a.hypot(lattice.b);
+    check_grid(&image, &lattice, &corners, rms_residual_px / s, params)?;
     let (cos, sin) = (lattice.a / s, lattice.b / s);
     let s_sigma = (cos * cos * var_a + 2.0 * cos * sin * cov_ab + sin * sin * var_b)
         .max(0.0)
@@ -535,6 +577,93 @@ pub fn find_checkerboard(
         rms_residual_px,
         corners,
     })
+}
+
+/// Step 5: whether the corners are a checkerboard's, and of the pattern.
+fn check_grid(
+    image: &Image,
+    lattice: &Lattice,
+    corners: &[BoardCorner],
+    rms_cells: f64,
+    params: &CheckerboardParams,
+) -> Result<(), CalibrationError> {
+    let no_board = |reason: String| Err(CalibrationError::NoBoard { reason });
+    let range = |f: fn(&BoardCorner) -> i32| {
+        let min = corners.iter().map(f).min().unwrap_or(0);
+        (min, corners.iter().map(f).max().unwrap_or(0))
+    };
+    let ((i0, i1), (j0, j1)) = (range(|c| c.grid.0), range(|c| c.grid.1));
+    let (cols, rows) = ((i1 - i0 + 1) as u32, (j1 - j0 + 1) as u32);
+    // Only the grid points where a corner could have been found count: a
+    // turned board cut by the image's edge leaves the rest out of view.
+    let margin = detection_margin(params) as f64;
+    let (w, h) = (image.width as f64, image.height as f64);
+    let in_view = (i0..=i1)
+        .flat_map(|i| (j0..=j1).map(move |j| (i, j)))
+        .filter(|&(i, j)| {
+            let p = lattice.at(i, j);
+            p.x >= margin && p.y >= margin && p.x < w - margin && p.y < h - margin
+        })
+        .count();
+    let fill = corners.len() as f64 / in_view.max(1) as f64;
+    if fill < params.min_grid_fill {
+        return no_board(format!(
+            "{} saddle points lie near a {cols} x {rows} grid but fill only {:.0} % of its points in view: \
+             scattered points (texture, noise), not a board's corners",
+            corners.len(),
+            100.0 * fill
+        ));
+    }
+    if rms_cells > params.max_rms_cells {
+        return no_board(format!(
+            "the corners lie {rms_cells:.3} squares (RMS) off a regular grid, more than {}: \
+             not a flat checkerboard seen from above",
+            params.max_rms_cells
+        ));
+    }
+    // The squares between the corners, by the parity of their lower corner.
+    let mut shades: [Vec<f64>; 2] = [vec![], vec![]];
+    for i in i0..i1 {
+        for j in j0..j1 {
+            let p = lattice.at_cells(f64::from(i) + 0.5, f64::from(j) + 0.5);
+            if let Some(v) = image.sample(p.x, p.y) {
+                shades[((i + j).rem_euclid(2)) as usize].push(v);
+            }
+        }
+    }
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64;
+    let (even, odd) = (mean(&shades[0]), mean(&shades[1]));
+    let contrast = (even - odd).abs();
+    let middle = 0.5 * (even + odd);
+    let right = shades[0]
+        .iter()
+        .filter(|&&v| (v > middle) == (even > odd))
+        .count()
+        + shades[1]
+            .iter()
+            .filter(|&&v| (v > middle) == (odd > even))
+            .count();
+    let squares = shades[0].len() + shades[1].len();
+    let parity = right as f64 / squares.max(1) as f64;
+    if contrast < params.min_contrast || parity < params.min_parity_fraction {
+        return no_board(format!(
+            "the squares between the {} corners do not alternate dark and light as a checkerboard's \
+             ({:.0} % do, contrast {contrast:.0} grey levels)",
+            corners.len(),
+            100.0 * parity
+        ));
+    }
+    if let Some((want_cols, want_rows)) = params.pattern {
+        let matches = (cols, rows) == (want_cols, want_rows) || (cols, rows) == (want_rows, want_cols);
+        if !matches || corners.len() as u32 != want_cols * want_rows {
+            return no_board(format!(
+                "the board in view has {cols} x {rows} inner corners ({} found), the pattern {want_cols} x {want_rows}: \
+                 it is partly out of view, covered, or not that board; every inner corner must be in view",
+                corners.len()
+            ));
+        }
+    }
+    Ok(())
 }
 
 #[cfg(test)]
@@ -621,6 +750,99 @@ mod tests {
         );
         // A lattice looks the same every 90°; -20° stays -20°.
         assert!((fit.rotation_rad - angle).abs() < 2e-3, "{}", fit.rotation_rad);
+    }
+
+    /// Seeded uniform noise, `size x size`.
+    fn noise(size: u32, seed: u64) -> Vec<u8> {
+        let mut state = seed | 1;
+        (0..size * size)
+            .map(|_| {
+                state ^= state << 13;
+                state ^= state >> 7;
+                state ^= state << 17;
+                (state >> 56) as u8
+            })
+            .collect()
+    }
+
+    #[test]
+    fn noise_is_no_board_however_many_saddles_it_has() {
+        for seed in 1..=6 {
+            let image = noise(256, seed);
+            let e = find_checkerboard(&image, 256, 256, &CheckerboardParams::default());
+            assert!(
+                matches!(
+                    e,
+                    Err(CalibrationError::NoBoard { .. } | CalibrationError::TooFew { .. })
+                ),
+                "seed {seed}: {e:?}"
+            );
+        }
+        // Blurred noise: fewer, smoother saddles, still no board.
+        let blurred = CheckerboardParams {
+            blur_sigma_px: 4.0,
+            ..CheckerboardParams::default()
+        };
+        assert!(find_checkerboard(&noise(256, 9), 256, 256, &blurred).is_err());
+    }
+
+    #[test]
+    fn floor_photographs_are_no_board() {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../data/photos");
+        for name in ["floor-brick.png", "floor-grass.png", "floor-gravel.png"] {
+            let picture = sim::picture::load("floor", &dir.join(name)).unwrap();
+            let grey: Vec<u8> = picture
+                .grey
+                .iter()
+                .map(|&g| g.round().clamp(0.0, 255.0) as u8)
+                .collect();
+            let (w, h) = (picture.width as u32, picture.height as u32);
+            for blur_sigma_px in [1.5, 3.0] {
+                let params = CheckerboardParams {
+                    blur_sigma_px,
+                    ..CheckerboardParams::default()
+                };
+                let e = find_checkerboard(&grey, w, h, &params);
+                assert!(
+                    e.is_err(),
+                    "{name}, blur {blur_sigma_px}: {:?}",
+                    e.map(|f| f.m_per_px)
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn a_partial_board_is_refused_given_its_pattern_and_a_whole_one_accepted() {
+        // 8 x 6 squares: 7 x 5 inner corners.
+        let whole = render(512, 8, 6, 40.0, 0.05, Vec2::new(256.0, 256.0), 2.0);
+        let pattern = |cols, rows| CheckerboardParams {
+            pattern: Some((cols, rows)),
+            ..CheckerboardParams::default()
+        };
+        let fit = find_checkerboard(&whole, 512, 512, &pattern(7, 5)).unwrap();
+        assert_eq!(fit.corners.len(), 35);
+        assert!(
+            find_checkerboard(&whole, 512, 512, &pattern(5, 7)).is_ok(),
+            "either orientation"
+        );
+        let e = find_checkerboard(&whole, 512, 512, &pattern(9, 6))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("7 x 5 inner corners") && e.contains("9 x 6"), "{e}");
+        // The same board half out of view: two columns of corners lost.
+        let cut = render(512, 8, 6, 40.0, 0.05, Vec2::new(512.0 - 60.0, 256.0), 2.0);
+        let e = find_checkerboard(&cut, 512, 512, &pattern(7, 5))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("partly out of view"), "{e}");
+        // Without a pattern the visible part still measures the scale.
+        let fit = find_checkerboard(&cut, 512, 512, &CheckerboardParams::default()).unwrap();
+        assert!(
+            (fit.px_per_square / 40.0 - 1.0).abs() < 2e-3,
+            "{}",
+            fit.px_per_square
+        );
     }
 
     #[test]

@@ -91,6 +91,11 @@ enum What {
         /// Blur before corner detection, pixels.
         #[arg(long, default_value_t = CheckerboardParams::default().blur_sigma_px)]
         blur: f64,
+        /// The board's inner corners, COLSxROWS (a board of 8 x 6 squares
+        /// has 7x5): then the whole board must be in view, and a partial or
+        /// covered one is refused instead of measured.
+        #[arg(long, value_name = "COLSxROWS", value_parser = parse_pattern)]
+        pattern: Option<(u32, u32)>,
         /// The two pixels `U1,V1,U2,V2` at the ends of a known length.
         #[arg(long, value_name = "U1,V1,U2,V2", value_parser = parse_ruler)]
         ruler: Option<(Vec2, Vec2)>,
@@ -113,6 +118,17 @@ enum What {
         #[arg(long)]
         m_per_px: f64,
     },
+}
+
+/// `COLSxROWS`, inner corners, 2 to 100 each.
+fn parse_pattern(text: &str) -> Result<(u32, u32), String> {
+    let bad = || format!("`{text}` is not COLSxROWS (inner corners, e.g. 7x5 for a board of 8 x 6 squares)");
+    let (c, r) = text.split_once(['x', 'X']).ok_or_else(bad)?;
+    let n = |s: &str| s.trim().parse::<u32>().ok().filter(|n| (2..=100).contains(n));
+    match (n(c), n(r)) {
+        (Some(c), Some(r)) => Ok((c, r)),
+        _ => Err(bad()),
+    }
 }
 
 fn parse_ruler(text: &str) -> Result<(Vec2, Vec2), String> {
@@ -240,6 +256,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             ruler,
             distance,
             click_sigma,
+            pattern,
         } => match (ruler, square) {
             (Some((a, b)), _) => {
                 let distance = distance.context("--ruler needs --distance (metres)")?;
@@ -253,6 +270,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
                 let params = CheckerboardParams {
                     square_m: *square_m,
                     blur_sigma_px: *blur,
+                    pattern: *pattern,
                     ..CheckerboardParams::default()
                 };
                 let fit = find_checkerboard(&frame.pixels, frame.width_px, frame.height_px, &params)
