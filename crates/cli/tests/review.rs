@@ -86,7 +86,7 @@ fn review_serves_a_reconstruction_folder_and_report_writes_its_page() {
         .to_string();
     let run_json = request(
         &address,
-        "GET /api/run HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n",
+        "GET /api/run HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n\r\n",
     );
     assert!(
         run_json.starts_with("HTTP/1.1 200") && run_json.contains("\"frames\":60"),
@@ -95,7 +95,7 @@ fn review_serves_a_reconstruction_folder_and_report_writes_its_page() {
     let body = r#"{"position": 7, "absent": true}"#;
     let form = request(
         &address,
-        &format!("POST /api/correction HTTP/1.1\r\nHost: x\r\nContent-Type: text/plain\r\nContent-Length: {}\r\nConnection: close\r\n\r\n{body}", body.len()),
+        &format!("POST /api/correction HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Type: text/plain\r\nContent-Length: {}\r\nConnection: close\r\n\r\n{body}", body.len()),
     );
     assert!(
         form.starts_with("HTTP/1.1 415"),
@@ -103,7 +103,7 @@ fn review_serves_a_reconstruction_folder_and_report_writes_its_page() {
     );
     let json = request(
         &address,
-        &format!("POST /api/correction HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\nContent-Length: {}\r\nConnection: close\r\n\r\n{body}", body.len()),
+        &format!("POST /api/correction HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Type: application/json\r\nContent-Length: {}\r\nConnection: close\r\n\r\n{body}", body.len()),
     );
     assert!(json.starts_with("HTTP/1.1 200"), "{json:.200}");
     let _ = child.kill();

@@ -40,11 +40,12 @@ impl Server {
             .map(|i| {
                 let http = Arc::clone(&http);
                 let session = Arc::clone(&session);
+                let loopback = address.ip().is_loopback();
                 std::thread::Builder::new()
                     .name(format!("review-http-{i}"))
                     .spawn(move || {
                         for request in http.incoming_requests() {
-                            serve(&session, request);
+                            serve(&session, request, loopback);
                         }
                     })
                     .map_err(|e| ReviewError::Listen {
@@ -88,11 +89,19 @@ impl Drop for Server {
     }
 }
 
-fn serve(session: &Session, mut request: tiny_http::Request) {
+fn serve(session: &Session, mut request: tiny_http::Request, loopback: bool) {
     let mut body = Vec::new();
     let too_large = request.body_length().is_some_and(|n| n as u64 > MAX_BODY);
     let read = request.as_reader().take(MAX_BODY + 1).read_to_end(&mut body);
-    let reply = if too_large || body.len() as u64 > MAX_BODY {
+    let reply = if loopback && !local_host(&request) {
+        // A page of another site whose name was pointed at 127.0.0.1 (DNS
+        // rebinding) would be same-origin; it still names its own host.
+        api::Reply {
+            status: 403,
+            content_type: "application/json",
+            body: api::Body::Text("{\"error\":\"served to localhost only\"}".to_string()),
+        }
+    } else if too_large || body.len() as u64 > MAX_BODY {
         api::Reply {
             status: 413,
             content_type: "application/json",
@@ -144,4 +153,22 @@ fn is_json(request: &tiny_http::Request) -> bool {
     request.headers().iter().any(|h| {
         h.field.equiv("Content-Type") && h.value.as_str().trim_start().starts_with("application/json")
     })
+}
+
+/// The request names this machine (`localhost`, `127.0.0.1`, `[::1]`, any
+/// port), or names none (HTTP/1.0).
+fn local_host(request: &tiny_http::Request) -> bool {
+    let Some(host) = request.headers().iter().find(|h| h.field.equiv("Host")) else {
+        return true;
+    };
+    let host = host.value.as_str().trim();
+    let name = match host.strip_prefix('[') {
+        Some(v6) => v6.split(']').next().unwrap_or(""),
+        None => host.split(':').next().unwrap_or(""),
+    };
+    name.eq_ignore_ascii_case("localhost")
+        || name == "::1"
+        || name
+            .parse::<std::net::Ipv4Addr>()
+            .is_ok_and(|ip| ip.is_loopback())
 }

@@ -211,15 +211,22 @@ fn the_server_answers_over_http() {
         stream.read_to_end(&mut reply).unwrap();
         reply
     };
-    let frame = request("GET /api/frame/3 HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n".to_string());
+    let frame =
+        request("GET /api/frame/3 HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n\r\n".to_string());
     let head = String::from_utf8_lossy(&frame[..frame.len().min(200)]).to_string();
     assert!(
         head.starts_with("HTTP/1.1 200") && head.contains("image/png"),
         "{head}"
     );
+    let rebound =
+        request("GET /api/run HTTP/1.1\r\nHost: evil.example:8090\r\nConnection: close\r\n\r\n".to_string());
+    assert!(
+        String::from_utf8_lossy(&rebound).starts_with("HTTP/1.1 403"),
+        "another site's name is refused on a loopback server"
+    );
     let body = r#"{"position": 2, "u": 12, "v": 13}"#;
     let reply = request(format!(
-        "POST /api/correction HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\nContent-Length: {}\r\nConnection: close\r\n\r\n{body}",
+        "POST /api/correction HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Type: application/json\r\nContent-Length: {}\r\nConnection: close\r\n\r\n{body}",
         body.len()
     ));
     assert!(String::from_utf8_lossy(&reply).starts_with("HTTP/1.1 200"));
