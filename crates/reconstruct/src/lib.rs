@@ -16,6 +16,7 @@
 //!   `mosaic`: the frames pasted into one image of the floor; `rerun`: a
 //!   reconstruction again after new corrections, only where they reach.
 
+mod camera_track;
 pub mod corrections;
 pub mod detect;
 mod error;
@@ -33,6 +34,7 @@ mod refine_pass;
 pub mod rerun;
 pub mod wheel_odometry;
 
+pub use camera_track::CameraTrack;
 pub use corrections::{Correction, Corrections};
 pub use detect::{DetectionParams, PolarityChoice};
 pub use error::ReconstructError;
@@ -42,5 +44,5 @@ pub use metrics::{CameraErrors, WalkerErrors};
 pub use motion::Polarity;
 pub use pipeline::{
     camera_pass, reconstruct, reconstruct_file, reconstruct_with, walker_on_ground, CameraPass, CameraSource,
-    CameraTrack, FrameResult, ReconstructParams, Reconstruction, Summary, WalkerFlag,
+    FrameResult, ReconstructParams, Reconstruction, Summary, WalkerFlag,
 };

@@ -244,15 +244,15 @@ pub struct Reconstruction {
 
 /// Per frame, what the parallel pass measures.
 #[derive(Clone)]
-struct Measured {
-    frame: u64,
-    mid_time_s: f64,
-    encoders: Vec<EncoderReading>,
-    truth: Option<TruthRecord>,
+pub(crate) struct Measured {
+    pub(crate) frame: u64,
+    pub(crate) mid_time_s: f64,
+    pub(crate) encoders: Vec<EncoderReading>,
+    pub(crate) truth: Option<TruthRecord>,
     /// Camera pose in the segment's first frame's pixels.
-    vo_pose_px: Similarity2,
-    vo_ok: bool,
-    vo_quality: MotionQuality,
+    pub(crate) vo_pose_px: Similarity2,
+    pub(crate) vo_ok: bool,
+    pub(crate) vo_quality: MotionQuality,
 }
 
 /// The camera's trajectories and what the frames carried, from the first
@@ -260,14 +260,14 @@ struct Measured {
 /// for. Kept so that a re-run with new corrections (`review`) does not
 /// redo visual odometry, the expensive part.
 pub struct CameraPass {
-    measured: Vec<Measured>,
-    kept: Option<Kept>,
+    pub(crate) measured: Vec<Measured>,
+    pub(crate) kept: Option<Kept>,
     /// The `locate` level the kept level images are at.
-    level: u32,
-    ro: Option<Vec<Pose2>>,
-    mvo_poses: Vec<Pose2>,
-    fused: Vec<FusedPose>,
-    camera_model: CameraModel,
+    pub(crate) level: u32,
+    pub(crate) ro: Option<Vec<Pose2>>,
+    pub(crate) mvo_poses: Vec<Pose2>,
+    pub(crate) fused: Vec<FusedPose>,
+    pub(crate) camera_model: CameraModel,
 }
 
 impl CameraPass {
@@ -284,89 +284,6 @@ impl CameraPass {
         &self.camera_model
     }
 
-    /// The pass of positions `first..=last` alone (poses still relative to
-    /// the whole run's first frame), for re-running part of a run
-    /// (`rerun`).
-    pub fn window(&self, first: usize, last: usize) -> CameraPass {
-        let last = last.min(self.measured.len().saturating_sub(1));
-        let range = first.min(last)..last + 1;
-        CameraPass {
-            measured: self.measured[range.clone()].to_vec(),
-            kept: self.kept.as_ref().map(|k| Kept {
-                pixels: k.pixels[range.clone()].to_vec(),
-                levels: k.levels[range.clone()].to_vec(),
-            }),
-            level: self.level,
-            ro: self.ro.as_ref().map(|ro| ro[range.clone()].to_vec()),
-            mvo_poses: self.mvo_poses[range.clone()].to_vec(),
-            fused: self.fused[range].to_vec(),
-            camera_model: self.camera_model,
-        }
-    }
-
-    /// A pass rebuilt from what a reconstruction wrote of it (`camera.csv`),
-    /// without visual odometry: enough for [`reconstruct_with`] (which uses
-    /// no encoder reading; no pixels are kept, so later passes read the
-    /// store again). `truth` per position, when known, gives the errors.
-    pub fn from_track(
-        track: CameraTrack,
-        camera_model: CameraModel,
-        truth: Option<Vec<TruthRecord>>,
-    ) -> Result<CameraPass, ReconstructError> {
-        let n = track.frames.len();
-        let lengths = [
-            track.times_s.len(),
-            track.mvo.len(),
-            track.mvo_ok.len(),
-            track.mvo_inliers.len(),
-            track.fused.len(),
-            track.ro.as_ref().map_or(n, Vec::len),
-            truth.as_ref().map_or(n, Vec::len),
-        ];
-        if n == 0 || lengths.iter().any(|&l| l != n) {
-            return Err(ReconstructError::InvalidParameter {
-                name: "camera track",
-                message: format!("{n} frames but columns of {lengths:?} values"),
-            });
-        }
-        let measured = (0..n)
-            .map(|k| Measured {
-                frame: track.frames[k],
-                mid_time_s: track.times_s[k],
-                encoders: Vec::new(),
-                truth: truth.as_ref().map(|t| t[k]),
-                vo_pose_px: Similarity2::IDENTITY,
-                vo_ok: track.mvo_ok[k],
-                vo_quality: MotionQuality {
-                    inliers: track.mvo_inliers[k],
-                    ..MotionQuality::default()
-                },
-            })
-            .collect();
-        Ok(CameraPass {
-            measured,
-            kept: None,
-            level: 0,
-            ro: track.ro,
-            mvo_poses: track.mvo,
-            fused: track.fused,
-            camera_model,
-        })
-    }
-}
-
-/// What a reconstruction's `camera.csv` keeps of its camera pass, by
-/// position: rebuilds a [`CameraPass`] without visual odometry.
-#[derive(Debug, Clone, Default, PartialEq)]
-pub struct CameraTrack {
-    pub frames: Vec<u64>,
-    /// Mid-exposure, seconds from the first frame's.
-    pub times_s: Vec<f64>,
-    pub ro: Option<Vec<Pose2>>,
-    pub mvo: Vec<Pose2>,
-    pub mvo_ok: Vec<bool>,
-    pub mvo_inliers: Vec<u32>,
-    pub fused: Vec<FusedPose>,
 }
 
 /// Reconstructs the frames of `store` (a recording, or footage read
@@ -756,9 +673,9 @@ fn segments(frames: usize) -> Vec<(usize, usize)> {
 /// What the first pass keeps of each frame for the later ones, within
 /// `memory_budget_mb`: its pixels and its level image for `locate`.
 #[derive(Default)]
-struct Kept {
-    pixels: Vec<Arc<Vec<u8>>>,
-    levels: Vec<Arc<LevelImage>>,
+pub(crate) struct Kept {
+    pub(crate) pixels: Vec<Arc<Vec<u8>>>,
+    pub(crate) levels: Vec<Arc<LevelImage>>,
 }
 
 /// A segment's measurements, and what it kept.
