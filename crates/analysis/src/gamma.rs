@@ -34,6 +34,11 @@ impl Default for GammaParams {
     }
 }
 
+/// The narrowest band around 1 and 2 that counts as normal or ballistic:
+/// a straight line's gamma is 2 to rounding with no spread at all, and is
+/// ballistic, not "super-ballistic" by 1e-12.
+pub const MIN_REGIME_BAND: f64 = 0.01;
+
 /// The diffusion regimes of Viswanathan et al. (*The Physics of Foraging*).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "kebab-case")]
@@ -199,15 +204,22 @@ pub fn resolve_lag_range(
     // at least a few fit points.
     let needed = (to + 1).max(30);
     if min_points < needed {
+        // The default range of a short track is empty: say so, not
+        // "lags 1 s to 0 s".
+        let purpose = if to > from {
+            format!(
+                "fitting gamma over lags {:.4} s to {:.4} s",
+                from as f64 * dt_s,
+                to as f64 * dt_s
+            )
+        } else {
+            "fitting gamma (its default lags are 0.1 % to 10 % of the track's duration)".to_string()
+        };
         return Err(AnalysisError::TooFewPoints {
             name: shortest.to_string(),
             points: min_points,
             needed,
-            purpose: format!(
-                "fitting gamma over lags {:.4} s to {:.4} s",
-                from as f64 * dt_s,
-                to as f64 * dt_s
-            ),
+            purpose,
         });
     }
     Ok((from, to))
@@ -252,7 +264,10 @@ pub fn estimate_gamma(
         prefactor: fit.intercept.exp(),
         lag_range_s: [range.0 as f64 * dt_s, range.1 as f64 * dt_s],
         fit_points: fit.points,
-        regime: Regime::classify(fit.slope, params.regime_band_sigmas * gamma_stderr),
+        regime: Regime::classify(
+            fit.slope,
+            (params.regime_band_sigmas * gamma_stderr).max(MIN_REGIME_BAND),
+        ),
         regime_band_sigmas: params.regime_band_sigmas,
     })
 }

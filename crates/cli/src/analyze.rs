@@ -1,5 +1,6 @@
 //! `walkertrack analyze`: reads trajectories (the reconstruction's
-//! `trajectory.csv`, plain `t,x,y` CSV, yupi JSON or CSV), analyses them as one
+//! `trajectory.csv`, plain `t,x,y` CSV, yupi JSON or CSV, yupi tracking data
+//! rebuilt on the ground), analyses them as one
 //! ensemble (or each on its own with `--separate`) and writes `analysis.json`
 //! and the plots. A file that cannot be read is named on stderr and makes the
 //! command fail, after the others have been analysed.
@@ -39,6 +40,10 @@ pub struct Args {
     /// before it (a-trajectory, b-trajectory).
     #[arg(long)]
     pub separate: bool,
+    /// The image scale of yupi tracking data (`r_ac`, `affine_params`),
+    /// pixels per metre: the group's robot's camera by default.
+    #[arg(long, value_name = "PX", default_value_t = sim::walker::ReplayParams::default().pixels_per_m)]
+    pub pixels_per_m: f64,
     /// Skip the plots (analysis.json only).
     #[arg(long)]
     pub no_plots: bool,
@@ -94,6 +99,15 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             ),
         )?;
     }
+    limits::flag(
+        "pixels-per-m",
+        config::limits::within(
+            args.pixels_per_m,
+            10.0,
+            1e7,
+            "pixels per metre of the image; 10 (10 cm a pixel) to 1e7 (0.1 um)",
+        ),
+    )?;
     if let Some(step) = args.step {
         limits::flag(
             "step",
@@ -119,11 +133,11 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     let mut groups: Vec<(PathBuf, Vec<Trajectory>)> = vec![];
     let mut ensemble: Vec<Trajectory> = vec![];
     for (k, file) in args.files.iter().enumerate() {
-        match read(file).and_then(|trajs| check_samples(trajs, args.dt)) {
+        match read(file, args.pixels_per_m).and_then(|trajs| check_samples(trajs, args.dt)) {
             Ok(trajs) if args.separate => groups.push((args.out.join(&names[k]), trajs)),
             Ok(trajs) => ensemble.extend(trajs),
             Err(e) => {
-                eprintln!("walkertrack: error: {e:#}");
+                eprintln!("walkertrack: error: {}", crate::output::error_message(&e));
                 failed.push(file.display().to_string());
             }
         }
@@ -134,7 +148,11 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     for (dir, trajs) in &groups {
         if let Err(e) = write_analysis(dir, trajs, &params, !args.no_plots, args.overwrite) {
             let names: Vec<&str> = trajs.iter().map(|t| t.name.as_str()).collect();
-            eprintln!("walkertrack: error: analysing {}: {e:#}", names.join(", "));
+            eprintln!(
+                "walkertrack: error: analysing {}: {}",
+                names.join(", "),
+                crate::output::error_message(&e)
+            );
             failed.push(names.join(", "));
         }
     }
@@ -149,9 +167,31 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// The trajectories of `file`.
-fn read(file: &Path) -> anyhow::Result<Vec<Trajectory>> {
+/// The trajectories of `file`; yupi tracking data (the walker's image
+/// positions and the camera's motion, as `data/robot-ant-track.json`) is
+/// rebuilt into the walker's ground trajectory at `pixels_per_m`.
+fn read(file: &Path, pixels_per_m: f64) -> anyhow::Result<Vec<Trajectory>> {
+    if is_tracking_data(file) {
+        let track = sim::walker::load_track(file, pixels_per_m)?;
+        eprintln!(
+            "walkertrack: {}: yupi tracking data, rebuilt on the ground at {pixels_per_m} px/m (--pixels-per-m)",
+            file.display()
+        );
+        return Ok(vec![Trajectory {
+            name: file.display().to_string(),
+            t_s: track.times_s().to_vec(),
+            xy_m: track.points().iter().map(|p| [p.x, p.y]).collect(),
+        }]);
+    }
     Ok(analysis::io::read_trajectories(file)?)
+}
+
+/// Whether `file` is a JSON object with yupi tracking data's keys.
+pub fn is_tracking_data(file: &Path) -> bool {
+    let Ok(text) = std::fs::read_to_string(file) else {
+        return false;
+    };
+    text.trim_start().starts_with('{') && text.contains("\"r_ac\"") && text.contains("\"affine_params\"")
 }
 
 /// Refuses a `--dt` that would resample a trajectory into more points than

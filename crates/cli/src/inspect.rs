@@ -2,9 +2,11 @@
 //! off or damaged and how much of it was recovered, as text or `--json`.
 //! Every chunk is read and checked against its CRC (a pass over the file), so
 //! "complete" is said only of a file that is whole and undamaged. One file
-//! that cannot be read does not stop the others; it sets the exit code.
+//! that cannot be read does not stop the others; it sets the exit code, and
+//! `--json` lists it with its error (`{"path", "error"}`) rather than
+//! leaving it out.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 use recording::{Inspection, Recording};
@@ -23,19 +25,29 @@ pub struct Args {
 
 pub fn run(args: &Args) -> anyhow::Result<()> {
     let mut inspections = Vec::new();
+    let mut entries = Vec::new();
     let mut failures = 0;
     for path in &args.files {
-        match Recording::open_verified(path) {
-            Ok(recording) => inspections.push(Inspection::of(&recording)),
+        match open(path) {
+            Ok(recording) => {
+                let inspection = Inspection::of(&recording);
+                entries.push(serde_json::to_value(&inspection).context("cannot write JSON")?);
+                inspections.push(inspection);
+            }
             Err(e) => {
-                eprintln!("walkertrack: error: {e}");
+                let message = crate::output::error_message(&e);
+                eprintln!("walkertrack: error: {message}");
+                entries.push(serde_json::json!({
+                    "path": path.display().to_string(),
+                    "error": message,
+                }));
                 failures += 1;
             }
         }
     }
     if args.json {
-        let text = match inspections.as_slice() {
-            [one] if args.files.len() == 1 => serde_json::to_string_pretty(one),
+        let text = match entries.as_slice() {
+            [one] => serde_json::to_string_pretty(one),
             many => serde_json::to_string_pretty(many),
         }
         .context("cannot write JSON")?;
@@ -50,6 +62,26 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         args.files.len()
     );
     Ok(())
+}
+
+/// The recording at `path`; a folder is named as one (with the recording
+/// it probably holds), not blamed for its magic bytes.
+fn open(path: &Path) -> anyhow::Result<Recording> {
+    if path.is_dir() {
+        let inside = path.join(experiment::RECORDING_FILE);
+        if inside.is_file() {
+            anyhow::bail!(
+                "{} is a folder, not a recording; its recording is {}",
+                path.display(),
+                inside.display()
+            );
+        }
+        anyhow::bail!(
+            "{} is a folder, not a recording; give a recording file (recording.mcap)",
+            path.display()
+        );
+    }
+    Ok(Recording::open_verified(path)?)
 }
 
 fn describe(i: &Inspection) -> String {

@@ -137,7 +137,7 @@ fn main() -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("walkertrack: error: {e:#}");
+            eprintln!("walkertrack: error: {}", output::error_message(&e));
             ExitCode::FAILURE
         }
     }

@@ -59,6 +59,23 @@ fn remove_empty_tree(dir: &Path) {
     let _ = std::fs::remove_dir(dir);
 }
 
+/// An error and its causes on one line, each cause said once: the
+/// libraries' errors already print their source (`path: reading: No such
+/// file`), and `{:#}` would print it again.
+pub fn error_message(e: &anyhow::Error) -> String {
+    let mut text = String::new();
+    for cause in e.chain() {
+        let part = cause.to_string();
+        if !text.contains(&part) {
+            if !text.is_empty() {
+                text += ": ";
+            }
+            text += &part;
+        }
+    }
+    text
+}
+
 /// Writes an 8-bit grey image as PNG.
 pub fn write_grey_png(path: &Path, width: u32, height: u32, pixels: &[u8]) -> anyhow::Result<()> {
     // Never through a link; the folder was checked for --overwrite already.

@@ -162,6 +162,14 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             }
         );
     }
+    if args.input.is_file() && crate::analyze::is_tracking_data(&args.input) {
+        anyhow::bail!(
+            "{}: yupi tracking data (the walker's image positions and the camera's motion), not footage \
+             or a recording: `walkertrack analyze {}` rebuilds its ground trajectory and analyses it",
+            args.input.display(),
+            args.input.display()
+        );
+    }
     if let Some(fps) = args.fps {
         crate::limits::fps(fps)?;
     }

@@ -37,6 +37,11 @@ pub struct Args {
     /// scenario's robot, seen by its simulated camera (no devices needed).
     #[arg(long, value_name = "SCENARIO")]
     hil: Option<String>,
+    /// With --hil: the folder holding `harness` and `walkertrack.elf`
+    /// (default: $WALKERTRACK_HARNESS and $WALKERTRACK_FIRMWARE, else
+    /// ./firmware/build, else the source tree's firmware/build).
+    #[arg(long, value_name = "DIR", requires = "hil")]
+    firmware_dir: Option<PathBuf>,
     /// Start driving as soon as the walker is tracked, without waiting for Enter.
     #[arg(long)]
     start_when_acquired: bool,
@@ -66,6 +71,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         .out
         .clone()
         .unwrap_or_else(|| config.output_folder.join("run"));
+    let _new_folders = crate::output::NewFolders::note(&out);
     prepare_dir(&out, args.overwrite)?;
 
     let stop = crate::signals::stop_flag()?;
@@ -103,7 +109,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
                 scenario.duration_s = d;
             }
             scenario.validate()?;
-            let (harness, firmware) = motor::simavr::default_paths();
+            let (harness, firmware) = hil_paths(args.firmware_dir.as_deref())?;
             let experiment::hil::HilSetup {
                 board_process,
                 mut world,
@@ -174,6 +180,34 @@ fn start_tracker(params: &TrackerParams, setup: RobotSetup) -> anyhow::Result<Tr
     // The walker is put down under the camera: start from the frame's centre.
     tracker.set_start_pixel(tracker.zones().centre());
     Ok(tracker)
+}
+
+/// The firmware harness and image for --hil, and a refusal that says where
+/// they were looked for: the path compiled in is only the source tree's,
+/// which an installed binary may not have.
+fn hil_paths(dir: Option<&std::path::Path>) -> anyhow::Result<(PathBuf, PathBuf)> {
+    let in_dir = |d: &std::path::Path| (d.join("harness"), d.join("walkertrack.elf"));
+    let env_set = std::env::var_os("WALKERTRACK_HARNESS").is_some();
+    let mut tried: Vec<(PathBuf, PathBuf)> = match dir {
+        Some(d) => vec![in_dir(d)],
+        None if env_set => vec![motor::simavr::default_paths()],
+        None => vec![
+            in_dir(std::path::Path::new("firmware/build")),
+            motor::simavr::default_paths(),
+        ],
+    };
+    if let Some(found) = tried.iter().position(|(h, f)| h.is_file() && f.is_file()) {
+        return Ok(tried.swap_remove(found));
+    }
+    let looked: Vec<String> = tried
+        .iter()
+        .map(|(h, f)| format!("{} and {}", h.display(), f.display()))
+        .collect();
+    anyhow::bail!(
+        "--hil: the firmware harness and image are not there (looked for {}); build them with \
+         firmware/ci.sh, then give --firmware-dir DIR (or WALKERTRACK_HARNESS and WALKERTRACK_FIRMWARE)",
+        looked.join("; then ")
+    )
 }
 
 fn robot_metadata(

@@ -53,6 +53,45 @@ pub fn dotted_key_at(table: &DeTable<'_>, offset: usize) -> Option<String> {
     None
 }
 
+/// The dotted key under `prefix` (`""`: anywhere) that a deserialiser's
+/// `message` is about, when the message does not say where: the key whose
+/// string value it quotes (`unknown variant \`lava\``), else the key whose
+/// name it quotes (`missing field \`px\``), the deepest such key first.
+pub fn culprit(table: &DeTable<'_>, message: &str, prefix: &str) -> Option<String> {
+    let mut keys = vec![];
+    flatten(table, "", &mut keys);
+    let keys: Vec<(String, Option<String>)> = keys
+        .into_iter()
+        .filter(|(k, _)| prefix.is_empty() || k == prefix || k.starts_with(&format!("{prefix}.")))
+        .collect();
+    let quoted = |s: &str| message.contains(&format!("`{s}`"));
+    let by_value = keys.iter().rev().find(|(_, v)| v.as_deref().is_some_and(quoted));
+    let by_name = || {
+        keys.iter()
+            .rev()
+            .find(|(k, _)| k.rsplit('.').next().is_some_and(quoted))
+    };
+    by_value.or_else(by_name).map(|(k, _)| k.clone())
+}
+
+/// Every dotted key of `table` with its value when it is a string.
+fn flatten(table: &DeTable<'_>, prefix: &str, out: &mut Vec<(String, Option<String>)>) {
+    for (key, value) in table.iter() {
+        let name = match prefix {
+            "" => key.get_ref().to_string(),
+            p => format!("{p}.{}", key.get_ref()),
+        };
+        match value.get_ref() {
+            DeValue::Table(inner) => {
+                out.push((name.clone(), None));
+                flatten(inner, &name, out);
+            }
+            DeValue::String(s) => out.push((name, Some(s.to_string()))),
+            _ => out.push((name, None)),
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -75,5 +114,20 @@ mod tests {
         let gain_at = TEXT.find("1.5").unwrap();
         assert_eq!(dotted_key_at(table, gain_at).as_deref(), Some("sensor.gain"));
         assert_eq!(dotted_key_at(table, TEXT.len() + 10), None);
+    }
+
+    #[test]
+    fn the_culprit_of_a_message_is_the_key_it_quotes() {
+        let text = "[floor]\npattern = \"lava\"\n[tracker.zones]\ninner = { fraction = 5 }\n";
+        let table = DeTable::parse(text).unwrap();
+        let table = table.get_ref();
+        let e = "unknown variant `lava`, expected one of `grid`, `noise`";
+        assert_eq!(culprit(table, e, "").as_deref(), Some("floor.pattern"));
+        assert_eq!(
+            culprit(table, "missing field `fraction`", "tracker").as_deref(),
+            Some("tracker.zones.inner.fraction")
+        );
+        assert_eq!(culprit(table, "missing field `fraction`", "floor"), None);
+        assert_eq!(key_line(table, text, "tracker.zones.inner"), 4);
     }
 }

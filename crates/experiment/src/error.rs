@@ -18,6 +18,13 @@ pub enum ExperimentError {
     Motor(#[from] motor::MotorError),
     #[error("{path}: {message}")]
     Config { path: PathBuf, message: String },
+    #[error("{}:{line}: {key}: {message}", path.display())]
+    ConfigAt {
+        path: PathBuf,
+        line: usize,
+        key: String,
+        message: String,
+    },
     #[error("{path} already holds files; choose another --out folder, or pass --overwrite to replace them")]
     OutputOccupied { path: PathBuf },
     #[error(

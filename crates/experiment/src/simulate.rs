@@ -50,6 +50,13 @@ pub fn tracker_params(
             + scenario.robot.command_latency_s,
         ..TrackerParams::default()
     };
+    // The zones too, on the scenario's frame: a file's radii are checked
+    // here, where its lines are known, not when the tracker starts.
+    let camera = scenario.camera.model()?;
+    let check = |p: &TrackerParams| {
+        p.validate()?;
+        tracker::Zones::new(&p.zones, camera.width_px, camera.height_px).map(|_| ())
+    };
     if let Some(path) = config {
         #[derive(serde::Deserialize)]
         struct File {
@@ -60,21 +67,63 @@ pub fn tracker_params(
             action: "reading the configuration",
             source,
         })?;
-        let config_error = |message: String| ExperimentError::Config {
+        // Parsed with its spans too, so every error names its line and key.
+        let at = |line: usize, key: &str, message: String| ExperimentError::ConfigAt {
             path: path.to_path_buf(),
+            line,
+            key: key.to_string(),
             message,
         };
-        let file: File = toml::from_str(&text).map_err(|e| config_error(e.message().trim().to_string()))?;
+        let spans = toml::de::DeTable::parse(&text).map_err(|e| {
+            let line = e.span().map_or(1, |s| config::line_of(&text, s.start));
+            at(line, "syntax", e.message().trim().to_string())
+        })?;
+        let spans = spans.get_ref();
+        let blame = |message: String| {
+            let key = config::culprit(spans, &message, "tracker").unwrap_or_else(|| "tracker".to_string());
+            at(config::key_line(spans, &text, &key), &key, message)
+        };
+        let file: File = toml::from_str(&text).map_err(|e| blame(e.message().trim().to_string()))?;
         if let Some(table) = file.tracker {
-            let mut merged = toml::Table::try_from(&params).map_err(|e| config_error(e.to_string()))?;
+            let mut merged = toml::Table::try_from(&params).map_err(|e| blame(e.to_string()))?;
+            // A value of the wrong type: the merged table's error has no
+            // place, the comparison with the defaults has.
+            let mismatch = mismatched_key(&merged, &table, "tracker");
             deep_merge(&mut merged, table);
             params = toml::Value::Table(merged)
                 .try_into()
-                .map_err(|e: toml::de::Error| config_error(format!("[tracker]: {}", e.message().trim())))?;
+                .map_err(|e: toml::de::Error| {
+                    let message = e.message().trim().to_string();
+                    match &mismatch {
+                        Some(key) => at(config::key_line(spans, &text, key), key, message),
+                        None => blame(message),
+                    }
+                })?;
         }
+        return check(&params).map(|()| params).map_err(|e| match e {
+            tracker::TrackerError::InvalidParameter { field, .. } => {
+                let key = format!("tracker.{field}");
+                at(config::key_line(spans, &text, &key), &key, e.to_string())
+            }
+            other => other.into(),
+        });
     }
-    params.validate()?;
+    check(&params)?;
     Ok(params)
+}
+
+/// The first dotted key of `over` whose value is of another type than the
+/// same key's in `base` (an integer where a float is expected is fine).
+fn mismatched_key(base: &toml::Table, over: &toml::Table, prefix: &str) -> Option<String> {
+    over.iter().find_map(|(key, value)| {
+        let name = format!("{prefix}.{key}");
+        match (base.get(key), value) {
+            (Some(toml::Value::Table(b)), toml::Value::Table(o)) => mismatched_key(b, o, &name),
+            (Some(toml::Value::Float(_)), toml::Value::Integer(_)) => None,
+            (Some(b), o) if b.type_str() != o.type_str() && !matches!(b, toml::Value::Table(_)) => Some(name),
+            _ => None,
+        }
+    })
 }
 
 /// Overwrites `into`'s values with `over`'s, descending into tables whose
@@ -94,6 +143,9 @@ fn deep_merge(into: &mut toml::Table, over: toml::Table) {
         }
     }
 }
+
+/// Frames between flushes of `log.csv`: the recording's chunk.
+const LOG_FLUSH_FRAMES: u64 = 15;
 
 pub const LOG_HEADER: &str =
     "frame,t,mode,detection_u,detection_v,zone,odometry_x,odometry_y,odometry_theta,command_right,command_left,true_u,true_v,detection_area_px,confidence";
@@ -209,7 +261,16 @@ pub fn simulate_until(
         };
         stats.add(record, &truth, &camera, &params.arena, observation.step_us);
         if let Some(file) = &mut log {
-            if let Err(e) = write_row(file, record, &truth.walker_px) {
+            // Flushed as often as the recording closes a chunk, so a
+            // `kill -9` costs the log no more frames than the recording.
+            let written = write_row(file, record, &truth.walker_px).and_then(|()| {
+                if (record.frame + 1) % LOG_FLUSH_FRAMES == 0 {
+                    file.flush()
+                } else {
+                    Ok(())
+                }
+            });
+            if let Err(e) = written {
                 log_error = Some(e);
                 return false;
             }

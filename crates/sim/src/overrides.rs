@@ -99,7 +99,12 @@ pub(crate) fn apply(base: Scenario, text: &str, path: &Path, foreign: &[&str]) -
         });
         match culprit {
             Some(field) => error(line_for(field), field, message),
-            None => error(1, "scenario", message),
+            // A listed key with a bad value (`floor.pattern = "lava"`): the
+            // key whose value or name the message quotes.
+            None => match config::culprit(spans, &message, "") {
+                Some(field) => error(key_line(spans, text, &field), &field, message),
+                None => error(1, "scenario", message),
+            },
         }
     })?;
     let folder = path.parent().unwrap_or(Path::new(""));

@@ -91,6 +91,13 @@ impl Zones {
                 "the inner radius must be positive".into(),
             );
         }
+        if inner_px >= half_side {
+            return bad(
+                "zones.inner",
+                inner_px,
+                format!("the inner radius must stay inside the frame (below {half_side:.1} px; a fraction at most 1)"),
+            );
+        }
         if !(middle_px.is_finite() && middle_px > inner_px) {
             return bad(
                 "zones.middle",
