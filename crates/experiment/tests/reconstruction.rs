@@ -233,7 +233,7 @@ fn a_correction_reseeds_the_frames_after_and_before_it() {
 }
 
 #[test]
-fn recordings_without_frames_or_with_frames_of_another_size_are_refused() {
+fn recordings_without_frames_or_with_an_altered_calibration_are_refused() {
     let dir = scratch("bad_recordings");
     let good = record("atta", 6, 1.0);
     // Header, channels and metadata, but no frame: the run was stopped at once.
@@ -251,16 +251,31 @@ fn recordings_without_frames_or_with_frames_of_another_size_are_refused() {
     .unwrap_err();
     assert!(matches!(err, ReconstructError::NoFrames { .. }), "{err}");
     assert!(err.to_string().contains("no frames"), "{err}");
-    // The calibration says 512 x 513: every frame is of another size.
-    let mut bytes = std::fs::read(&good).unwrap();
+    // The calibration altered to say 512 x 513. The metadata record carries
+    // a checksum and a second copy at the end of the file: one altered copy
+    // is damage the reader sets right from the other...
+    let bytes = std::fs::read(&good).unwrap();
     let needle = b"\"height_px\":512";
-    let at = bytes
+    let copies: Vec<usize> = bytes
         .windows(needle.len())
-        .position(|w| w == needle)
-        .expect("calibration in the metadata");
-    bytes[at + needle.len() - 1] = b'3';
+        .enumerate()
+        .filter(|(_, w)| *w == needle)
+        .map(|(at, _)| at + needle.len() - 1)
+        .collect();
+    assert_eq!(copies.len(), 2, "the metadata and its second copy");
+    let mut one = bytes.clone();
+    one[copies[0]] = b'3';
+    let first_altered = dir.join("first-copy-altered.mcap");
+    std::fs::write(&first_altered, &one).unwrap();
+    let fine = recording::Recording::open_verified(&first_altered).unwrap();
+    assert_eq!(fine.metadata().calibration.height_px, 512);
+    assert_eq!(fine.frame_count(), 30);
+    // ...and both altered is a recording whose calibration cannot be
+    // trusted: refused as damaged, not read as another camera's.
+    let mut both = one;
+    both[copies[1]] = b'3';
     let other = dir.join("other-size.mcap");
-    std::fs::write(&other, bytes).unwrap();
+    std::fs::write(&other, both).unwrap();
     let err = reconstruct_file(
         &other,
         &ReconstructParams::default(),
@@ -268,10 +283,7 @@ fn recordings_without_frames_or_with_frames_of_another_size_are_refused() {
         &no_progress,
     )
     .unwrap_err();
-    assert!(
-        err.to_string().contains("512x512") && err.to_string().contains("512x513"),
-        "{err}"
-    );
+    assert!(err.to_string().contains("metadata"), "{err}");
 }
 
 /// The real ant track (`data/robot-ant-track.json`): per-frame ant pixels

@@ -20,6 +20,7 @@ mod camera_track;
 pub mod corrections;
 pub mod detect;
 mod error;
+mod flood;
 pub mod frames;
 pub mod fusion;
 mod judge;

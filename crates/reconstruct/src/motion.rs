@@ -34,6 +34,8 @@ use geometry::{CameraModel, Pose2, Similarity2, Vec2};
 use serde::{Deserialize, Serialize};
 use vision::pose_to_pixel_motion;
 
+use crate::flood;
+
 /// Which way the walker differs from the floor.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -460,30 +462,15 @@ impl MotionMapper {
             self.stack.clear();
             self.stack.push(start);
             self.visited[start] = true;
-            while let Some(k) = self.stack.pop() {
-                self.members.push(k);
-                let (i, j) = ((k % w) as i64, (k / w) as i64);
-                for (di, dj) in [
-                    (-1i64, 0i64),
-                    (1, 0),
-                    (0, -1),
-                    (0, 1),
-                    (-1, -1),
-                    (1, 1),
-                    (-1, 1),
-                    (1, -1),
-                ] {
-                    let (ni, nj) = (i + di, j + dj);
-                    if ni < 0 || nj < 0 || ni >= w as i64 || nj >= h as i64 {
-                        continue;
-                    }
-                    let m = nj as usize * w + ni as usize;
-                    if !self.visited[m] && self.valid[m] && s * self.difference[m] >= low {
-                        self.visited[m] = true;
-                        self.stack.push(m);
-                    }
-                }
-            }
+            let (valid, difference, members) = (&self.valid, &self.difference, &mut self.members);
+            flood::grow(
+                w,
+                h,
+                &mut self.visited,
+                &mut self.stack,
+                |m| valid[m] && s * difference[m] >= low,
+                |k| members.push(k),
+            );
             let peak = self
                 .members
                 .iter()

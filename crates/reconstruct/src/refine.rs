@@ -36,6 +36,7 @@ use geometry::{CameraModel, Pose2, Vec2};
 use serde::{Deserialize, Serialize};
 use vision::pose_to_pixel_motion;
 
+use crate::flood;
 use crate::motion::Polarity;
 
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -119,7 +120,9 @@ pub struct View<'a> {
 
 impl Refiner {
     /// Measures the walker near `estimate` in `current`, against the
-    /// background of `neighbours`.
+    /// background of `neighbours`; its grey is `known_level` where the
+    /// caller knows it from the rest of the run, else this frame's own.
+    #[allow(clippy::too_many_arguments)]
     pub fn refine(
         &mut self,
         camera: &CameraModel,
@@ -223,29 +226,15 @@ impl Refiner {
         self.stack.clear();
         self.stack.push(seed);
         self.core[seed] = true;
-        while let Some(k) = self.stack.pop() {
-            let (i, j) = (k % side, k / side);
-            for (di, dj) in [
-                (-1i64, 0i64),
-                (1, 0),
-                (0, -1),
-                (0, 1),
-                (-1, -1),
-                (1, 1),
-                (-1, 1),
-                (1, -1),
-            ] {
-                let (ni, nj) = (i as i64 + di, j as i64 + dj);
-                if ni < 0 || nj < 0 || ni >= side as i64 || nj >= side as i64 {
-                    continue;
-                }
-                let n = nj as usize * side + ni as usize;
-                if !self.core[n] && self.difference[n] >= threshold {
-                    self.core[n] = true;
-                    self.stack.push(n);
-                }
-            }
-        }
+        let difference = &self.difference;
+        flood::grow(
+            side,
+            side,
+            &mut self.core,
+            &mut self.stack,
+            |n| difference[n] >= threshold,
+            |_| {},
+        );
         // The walker's own grey level: the median of its most contrasted
         // part (the pixels it covers fully). Levels are kept as `s I`, so
         // one formula serves both polarities.
@@ -265,11 +254,9 @@ impl Refiner {
         // darker than a dark walker (or brighter than a bright one) both
         // differences change sign and `c` is still the coverage, so the
         // part of the walker over such floor counts too, instead of
-        // pulling the centroid away from it. Where the floor is within
-        // `3 σ` of the walker's grey the walker cannot be seen at all and
-        // the pixel has no coverage (`None`).
-        // A quarter of the walker's own contrast at least, so that `c` is
-        // not the noise of `D` over a small `B - L`.
+        // pulling the centroid away from it. Where `B - L` is under a
+        // quarter of the walker's own contrast (or 3 σ), `c` would be the
+        // noise of `D`: such pixels have no coverage (`None`).
         let visible = (3.0 * sigma).max(0.25 * peak).max(4.0);
         let contrast = |k: usize, background: &[f32]| sign * background[k] - offset - walker_level;
         let coverage = |k: usize, background: &[f32], difference: &[f32]| -> Option<f32> {
@@ -283,21 +270,17 @@ impl Refiner {
         self.region.extend_from_slice(&self.core);
         self.stack.clear();
         self.stack.extend((0..side * side).filter(|&k| self.core[k]));
-        while let Some(k) = self.stack.pop() {
-            let (i, j) = (k % side, k / side);
-            for nj in j.saturating_sub(1)..=(j + 1).min(side - 1) {
-                for ni in i.saturating_sub(1)..=(i + 1).min(side - 1) {
-                    let n = nj * side + ni;
-                    if !self.region[n]
-                        && contrast(n, &self.background) < 0.0
-                        && coverage(n, &self.background, &self.difference).is_some_and(|c| c >= 0.5)
-                    {
-                        self.region[n] = true;
-                        self.stack.push(n);
-                    }
-                }
-            }
-        }
+        let (background, difference) = (&self.background, &self.difference);
+        flood::grow(
+            side,
+            side,
+            &mut self.region,
+            &mut self.stack,
+            |n| {
+                contrast(n, background) < 0.0 && coverage(n, background, difference).is_some_and(|c| c >= 0.5)
+            },
+            |_| {},
+        );
         // ...and one ring more: the faint, partly covered edge pixels carry
         // weight too.
         self.core.copy_from_slice(&self.region);
