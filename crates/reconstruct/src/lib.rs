@@ -1,17 +1,22 @@
 //! The offline reconstruction (paper §III.C-D): from a recording, the
 //! walker's trajectory on the ground, as precise as the pixels allow.
 //!
-//! - `detect`: the walker in every frame, with a confidence; doubtful frames
-//!   flagged, never filled in.
+//! - `frames`: the seam to the frames (`FrameStore`: a recording, or a
+//!   folder of images read where it is).
 //! - `wheel_odometry`: the camera trajectory from the encoder ticks (RO).
 //! - visual odometry (MVO) is `vision::VisualOdometry`, run per segment in
 //!   `pipeline`.
 //! - `fusion`: both combined step by step, MVO where the floor has features,
 //!   RO where it has not.
-//! - `corrections`: a person's corrections applied on top.
+//! - `detect` (the settings, in physical units), `motion` (what moves
+//!   against the aligned floor) and `locate` (acquisition, following,
+//!   re-seeding): the walker in every frame; `refine` and `refine_pass`: its
+//!   measurement against the floor seen in neighbouring frames; `judge`:
+//!   doubtful frames flagged from the whole run, never filled in; `flood`:
+//!   their region growing.
+//! - `corrections`: a person's corrections, which re-seed the walker.
 //! - `pipeline`: the passes (parallel over segments of frames), composition
-//!   on the ground with the first position as origin (DESIGN.md §4), and
-//!   the judgement of doubtful frames.
+//!   on the ground with the first position as origin (`docs/reconstruction.md`).
 //! - `metrics`: errors against the simulator's truth; `output`: the files;
 //!   `mosaic`: the frames pasted into one image of the floor; `rerun`: a
 //!   reconstruction again after new corrections, only where they reach.
