@@ -35,6 +35,7 @@ use serde::{Deserialize, Serialize};
 use vision::pose_to_pixel_motion;
 
 use crate::flood;
+use rayon::prelude::*;
 
 /// Which way the walker differs from the floor.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -346,14 +347,18 @@ impl MotionMapper {
                 ((origin.y - half) / s) as f32,
             ]
         }));
-        let mut valid_count = 0usize;
-        let mut samples = [0.0f32; MAX_VIEWS];
-        for j in 0..h {
+        // Row by row: each row's pixels depend on nothing but the views, so
+        // a whole frame (acquisition, re-acquisition) is split over the
+        // threads; a gate's few rows are not worth the hand-over.
+        let affine = &self.affine;
+        let row = |j: usize, difference: &mut [f32], valid: &mut [bool]| -> usize {
             let y = (rect.v0 + j) as f32;
+            let mut samples = [0.0f32; MAX_VIEWS];
+            let mut valid_count = 0;
             for i in 0..w {
                 let x = (rect.u0 + i) as f32;
                 let mut count = 0usize;
-                for (view, a) in views.iter().zip(&self.affine).take(MAX_VIEWS) {
+                for (view, a) in views.iter().zip(affine).take(MAX_VIEWS) {
                     let (px, py) = (a[0] * x + a[1] * y + a[4], a[2] * x + a[3] * y + a[5]);
                     if let Some(value) = view.image.sample(px, py) {
                         samples[count] = value;
@@ -364,12 +369,27 @@ impl MotionMapper {
                     continue;
                 }
                 let background = small_median(&mut samples[..count]);
-                let k = j * w + i;
-                self.difference[k] = background - current.pixels[(rect.v0 + j) * current.width + rect.u0 + i];
-                self.valid[k] = true;
+                difference[i] = background - current.pixels[(rect.v0 + j) * current.width + rect.u0 + i];
+                valid[i] = true;
                 valid_count += 1;
             }
-        }
+            valid_count
+        };
+        let valid_count: usize = if n >= PARALLEL_PIXELS {
+            self.difference
+                .par_chunks_mut(w)
+                .zip(self.valid.par_chunks_mut(w))
+                .enumerate()
+                .map(|(j, (difference, valid))| row(j, difference, valid))
+                .sum()
+        } else {
+            self.difference
+                .chunks_mut(w)
+                .zip(self.valid.chunks_mut(w))
+                .enumerate()
+                .map(|(j, (difference, valid))| row(j, difference, valid))
+                .sum()
+        };
         if valid_count < n / 4 || valid_count < 16 {
             return None;
         }
@@ -516,6 +536,10 @@ impl MotionMapper {
         }
     }
 }
+
+/// Regions of at least this many level pixels have their rows sampled in
+/// parallel.
+const PARALLEL_PIXELS: usize = 8192;
 
 /// At most this many views are used (`detection.view_offsets_s` has at
 /// most 16 offsets, each giving a view before and after).

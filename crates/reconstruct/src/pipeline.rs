@@ -474,19 +474,22 @@ pub fn reconstruct_with(
         .iter()
         .map(|f| matches!(corrections.by_frame.get(f), Some(Correction::Absent)))
         .collect();
-    let located = locate(
-        &LocateInput {
-            store,
-            kept: kept.as_ref().map(|k| &k.pixels[..]),
-            kept_levels,
-            camera: &camera_model,
-            poses: &poses,
-            times_s: &times,
-            anchors: &anchors,
-            absent: &absent,
-        },
-        &params.detection,
-    )?;
+    // In the pool: whole-frame motion maps split their rows over its threads.
+    let located = pool.install(|| {
+        locate(
+            &LocateInput {
+                store,
+                kept: kept.as_ref().map(|k| &k.pixels[..]),
+                kept_levels,
+                camera: &camera_model,
+                poses: &poses,
+                times_s: &times,
+                anchors: &anchors,
+                absent: &absent,
+            },
+            &params.detection,
+        )
+    })?;
 
     let t0 = times[0];
     let mut results: Vec<FrameResult> = measured
