@@ -157,6 +157,11 @@ pub struct Report {
 /// small beside the trajectories.
 pub const MAX_BINS: usize = 100_000;
 
+/// How many times more points than it has a trajectory may be resampled to
+/// at a step chosen for it (dropped frames double or triple a stretch, not
+/// a hundred times the whole).
+const MAX_RESAMPLING_GROWTH: f64 = 100.0;
+
 /// Analyses one trajectory or an ensemble (several, sharing a time step after
 /// resampling). O(N log N) in the total number of points. Fails on invalid
 /// trajectories, bad parameters, or trajectories too short for the lag range.
@@ -366,6 +371,24 @@ fn sample_uniformly(
         if keep {
             out.push(t.clone());
         } else {
+            // The step chosen for the user (the first track's median) must
+            // not turn a few uneven points into millions: that is a file
+            // whose times are not what its author meant, and it would be
+            // analysed for minutes.
+            let duration = t.t_s[t.len() - 1] - t.t_s[0];
+            let points = duration / dt;
+            if dt_s.is_none() && points > (MAX_RESAMPLING_GROWTH * t.len() as f64).max(1e6) {
+                return Err(AnalysisError::param(
+                    "dt_s",
+                    dt,
+                    format!(
+                        "resampling `{}` ({} points over {duration} s) at the median step would make {points:.3e} \
+                         points: its time steps are very uneven; give the step to resample at (--dt)",
+                        t.name,
+                        t.len()
+                    ),
+                ));
+            }
             out.push(t.resample(dt)?);
         }
         resampled.push(!keep);

@@ -130,7 +130,14 @@ impl Trajectory {
         let duration = self.t_s[self.len() - 1] - t0;
         // The small allowance keeps the last sample when the duration is a whole
         // number of steps up to rounding.
-        let samples = (duration / dt_s * (1.0 + 1e-12)).floor() as usize + 1;
+        let steps = (duration / dt_s * (1.0 + 1e-12)).floor();
+        // Counted as a float first: a step tiny beside the duration would
+        // saturate the integer (and overflow adding one).
+        let samples = if steps < (isize::MAX / 16) as f64 {
+            steps as usize + 1
+        } else {
+            usize::MAX
+        };
         // A tiny step over a long trajectory asks for more than memory
         // holds: an error naming the step, never an abort.
         let too_many = || {
@@ -138,8 +145,9 @@ impl Trajectory {
                 "dt_s",
                 dt_s,
                 format!(
-                    "resampling `{}` ({duration} s) at this step gives {samples} samples, more than memory holds",
-                    self.name
+                    "resampling `{}` ({duration} s) at this step gives {:.3e} samples, more than memory holds",
+                    self.name,
+                    steps + 1.0
                 ),
             )
         };
