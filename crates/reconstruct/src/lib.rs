@@ -19,7 +19,8 @@
 //!   on the ground with the first position as origin (`docs/reconstruction.md`).
 //! - `metrics`: errors against the simulator's truth; `output`: the files;
 //!   `mosaic`: the frames pasted into one image of the floor; `rerun`: a
-//!   reconstruction again after new corrections, only where they reach.
+//!   reconstruction again after new corrections, only where they reach;
+//!   `restore`: a reconstruction rebuilt from its files, for `rerun`.
 
 mod camera_track;
 pub mod corrections;
@@ -38,6 +39,7 @@ pub mod pipeline;
 pub mod refine;
 mod refine_pass;
 pub mod rerun;
+pub mod restore;
 pub mod wheel_odometry;
 
 pub use camera_track::CameraTrack;

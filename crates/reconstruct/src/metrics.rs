@@ -9,11 +9,11 @@
 //!   percent.
 
 use geometry::{Pose2, Vec2};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::pipeline::FrameResult;
 
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct CameraErrors {
     pub ate_m: f64,
     pub final_error_m: f64,
@@ -26,7 +26,7 @@ pub struct CameraErrors {
     pub final_heading_error_rad: f64,
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct WalkerErrors {
     pub ate_m: f64,
     pub final_error_m: f64,

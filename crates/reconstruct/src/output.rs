@@ -32,14 +32,25 @@ fn flag_name(flag: WalkerFlag) -> &'static str {
 /// (`recording::files`); the output folder was checked before the run, so
 /// a file of the same name is walkertrack's and is replaced.
 fn write_file(dir: &Path, name: &str, text: &str) -> Result<(), ReconstructError> {
-    Ok(recording::files::write_atomic(&dir.join(name), text.as_bytes(), true)?)
+    Ok(recording::files::write_atomic(
+        &dir.join(name),
+        text.as_bytes(),
+        true,
+    )?)
 }
 
 /// `t,x,y` (s, m), then the frame index, the flag, the detection's
-/// confidence, the heading (rad, empty if unknown), the walker's pixel, and
-/// the fused camera step's source.
+/// confidence, the heading (rad, empty if unknown), the walker's pixel, the
+/// fused camera step's source, the body's axis in the image (rad, empty if
+/// unknown), whether the pixel was refined (1) or not (0), and why the frame
+/// is doubtful (empty if it is not). The reason is last and quoted when it
+/// holds a comma, so a reader that splits on commas still finds every other
+/// column where the header says; the axis and the refinement let a re-run
+/// rebuild the run from its files (`restore`).
 pub fn trajectory_csv(reconstruction: &Reconstruction) -> String {
-    let mut text = String::from("t,x,y,frame,flag,confidence,heading_rad,u_px,v_px,camera_step\n");
+    let mut text = String::from(
+        "t,x,y,frame,flag,confidence,heading_rad,u_px,v_px,camera_step,axis_px_rad,refined,reason\n",
+    );
     for r in &reconstruction.frames {
         let (Some(p), Some(px)) = (r.walker_m, r.walker_px) else {
             continue;
@@ -49,8 +60,9 @@ pub fn trajectory_csv(reconstruction: &Reconstruction) -> String {
             .and_then(|v| v.as_str().map(str::to_string))
             .unwrap_or_default();
         let heading = r.heading_rad.map(|h| format!("{h:.4}")).unwrap_or_default();
+        let axis = r.axis_px_rad.map(|a| format!("{a:.4}")).unwrap_or_default();
         text += &format!(
-            "{:.6},{:.7},{:.7},{},{},{:.3},{heading},{:.3},{:.3},{source}\n",
+            "{:.6},{:.7},{:.7},{},{},{:.3},{heading},{:.3},{:.3},{source},{axis},{},{}\n",
             r.time_s,
             p.x,
             p.y,
@@ -58,10 +70,22 @@ pub fn trajectory_csv(reconstruction: &Reconstruction) -> String {
             flag_name(r.flag),
             r.confidence,
             px.x,
-            px.y
+            px.y,
+            u8::from(r.refined),
+            csv_text(r.reason.unwrap_or(""))
         );
     }
     text
+}
+
+/// A CSV field: quoted (its quotes doubled) when it holds a comma, a quote
+/// or a line break, as RFC 4180 and Python's `csv` read it.
+fn csv_text(text: &str) -> String {
+    if text.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", text.replace('"', "\"\""))
+    } else {
+        text.to_string()
+    }
 }
 
 #[derive(Serialize)]

@@ -153,6 +153,10 @@ pub enum WalkerFlag {
     Absent,
 }
 
+/// Why a frame is missing (the files have no row for it: what reads them
+/// back gives it this reason).
+pub const NO_WALKER_FOUND: &str = "no walker found";
+
 /// Everything reconstructed for one frame.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FrameResult {
@@ -194,8 +198,8 @@ pub struct FrameResult {
     pub truth_camera: Option<Pose2>,
 }
 
-/// The reconstruction's figures (`reconstruction.json`).
-#[derive(Debug, Clone, PartialEq, Serialize)]
+/// The reconstruction's figures (`reconstruction.json`; read back by `restore`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Summary {
     pub frames: usize,
     pub detected_frames: usize,
@@ -283,7 +287,6 @@ impl CameraPass {
     pub fn camera_model(&self) -> &CameraModel {
         &self.camera_model
     }
-
 }
 
 /// Reconstructs the frames of `store` (a recording, or footage read
@@ -508,7 +511,7 @@ pub fn reconstruct_with(
                     };
                     (Some(l.position_px), l.confidence, flag, l.doubtful)
                 }
-                (None, None) => (None, 0.0, WalkerFlag::Missing, Some("no walker found")),
+                (None, None) => (None, 0.0, WalkerFlag::Missing, Some(NO_WALKER_FOUND)),
             };
             let axis_px_rad = match flag {
                 WalkerFlag::Detected | WalkerFlag::Doubtful => found.and_then(|l| l.axis_rad),
@@ -864,7 +867,7 @@ fn orient(results: &mut [FrameResult], source: CameraSource) {
 /// The truth in the reconstruction's frame: relative to the first frame's
 /// true camera, the walker's origin at its true position in the first
 /// positioned frame.
-fn add_truth(results: &mut [FrameResult], measured: &[Measured]) {
+pub(crate) fn add_truth(results: &mut [FrameResult], measured: &[Measured]) {
     let Some(first_camera) = measured
         .first()
         .and_then(|m| m.truth)

@@ -2,7 +2,10 @@
 //! flag, confidence, pixel, camera pose and the walker on the ground, from a
 //! [`Reconstruction`] just computed or from a folder's files
 //! (`trajectory.csv`, `camera.csv`, `reconstruction.json`), so a folder opens
-//! without reconstructing anything.
+//! without reconstructing anything; and from the same files the
+//! [`Reconstruction`] itself (`reconstruction_from_files`), so that even the
+//! first re-run of a folder opened from its files recomputes only what the
+//! corrections reach.
 //!
 //! Ground coordinates here are the camera trajectory's (relative to the
 //! first frame's camera), not `trajectory.csv`'s (origin at the walker's
@@ -14,7 +17,12 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use geometry::{CameraModel, Pose2, Vec2};
-use reconstruct::{output, CameraSource, CameraTrack, FusedPose, Reconstruction, WalkerFlag};
+use reconstruct::pipeline::NO_WALKER_FOUND;
+use reconstruct::restore::{self, WalkerRow};
+use reconstruct::{
+    output, CameraPass, CameraSource, CameraTrack, Corrections, FusedPose, Reconstruction, Summary,
+    WalkerFlag,
+};
 
 use crate::ReviewError;
 
@@ -31,8 +39,8 @@ pub struct FrameView {
     pub camera: Pose2,
     /// The walker on the ground, in the camera trajectory's frame.
     pub walker: Option<Vec2>,
-    /// Why the frame is doubtful or missing, when the reconstruction is in
-    /// memory (the files do not keep it).
+    /// Why the frame is doubtful or missing (`trajectory.csv`'s `reason`;
+    /// none from a folder written before it had that column).
     pub reason: Option<&'static str>,
 }
 
@@ -122,7 +130,7 @@ impl RunView {
             CameraSource::Mvo => "mvo",
             CameraSource::Fused => "fused",
         };
-        let walker = read_trajectory(&dir.join(output::TRAJECTORY_CSV))?;
+        let (walker, _) = read_trajectory(&dir.join(output::TRAJECTORY_CSV))?;
         let camera_path = dir.join(output::CAMERA_CSV);
         let table = Table::read(&camera_path)?;
         let (t, frame) = (table.column("t")?, table.column("frame")?);
@@ -154,10 +162,10 @@ impl RunView {
                     table.number(row, fused.2, line)?,
                 ),
             };
-            let (flag, confidence, pixel) = match walker.get(&frame) {
-                Some(&(flag, confidence, pixel)) => (flag, confidence, Some(pixel)),
-                None if absent.contains(&frame) => (WalkerFlag::Absent, 0.0, None),
-                None => (WalkerFlag::Missing, 0.0, None),
+            let (flag, confidence, pixel, reason) = match walker.get(&frame) {
+                Some(row) => (row.flag, row.confidence, Some(row.pixel), row.reason),
+                None if absent.contains(&frame) => (WalkerFlag::Absent, 0.0, None, None),
+                None => (WalkerFlag::Missing, 0.0, None, Some(NO_WALKER_FOUND)),
             };
             frames.push(FrameView {
                 frame,
@@ -167,7 +175,7 @@ impl RunView {
                 pixel,
                 camera: pose,
                 walker: pixel.map(|p| camera_model.pixel_to_ground(&pose, p)),
-                reason: None,
+                reason,
             });
         }
         Ok(Self {
@@ -304,8 +312,41 @@ pub fn camera_track(dir: &Path) -> Result<CameraTrack, ReviewError> {
     Ok(track)
 }
 
-/// `trajectory.csv`: by frame index, the flag, the confidence, the pixel.
-fn read_trajectory(path: &Path) -> Result<BTreeMap<u64, (WalkerFlag, f64, Vec2)>, ReviewError> {
+/// The reconstruction a folder's files were written from, on `pass` (rebuilt
+/// from its `camera.csv`), and the corrections it was made with, for a
+/// windowed re-run (`reconstruct::rerun`). `current` are the corrections now
+/// (see `reconstruct::restore`). A folder written before `trajectory.csv`
+/// had its `axis_px_rad` and `refined` columns cannot be restored: an error.
+pub fn reconstruction_from_files(
+    dir: &Path,
+    pass: &CameraPass,
+    current: &Corrections,
+) -> Result<(Reconstruction, Corrections), ReviewError> {
+    let trajectory_path = dir.join(output::TRAJECTORY_CSV);
+    let (rows, complete) = read_trajectory(&trajectory_path)?;
+    if !complete {
+        return Err(ReviewError::Parse {
+            path: trajectory_path,
+            line: 1,
+            message: "no `axis_px_rad`, `refined` and `reason` columns (written by an older walkertrack): \
+                      the run cannot be rebuilt from its files"
+                .to_string(),
+        });
+    }
+    let summary_path = dir.join(output::SUMMARY_JSON);
+    let text = std::fs::read_to_string(&summary_path).map_err(ReviewError::io(&summary_path, "reading"))?;
+    let summary: Summary = serde_json::from_str(&text).map_err(|e| ReviewError::Parse {
+        path: summary_path.clone(),
+        line: e.line(),
+        message: e.to_string(),
+    })?;
+    Ok(restore::restore(pass, &rows, summary, current)?)
+}
+
+/// `trajectory.csv`: by frame index, what the row says of the walker; and
+/// whether the file has every column a restored run needs (`axis_px_rad`,
+/// `refined`, `reason`: older files lack them, and open with none).
+fn read_trajectory(path: &Path) -> Result<(BTreeMap<u64, WalkerRow>, bool), ReviewError> {
     let table = Table::read(path)?;
     let (frame, flag, confidence, u, v) = (
         table.column("frame")?,
@@ -314,25 +355,97 @@ fn read_trajectory(path: &Path) -> Result<BTreeMap<u64, (WalkerFlag, f64, Vec2)>
         table.column("u_px")?,
         table.column("v_px")?,
     );
+    let optional = |name: &str| table.column(name).ok();
+    let (heading, axis, refined, reason) = (
+        optional("heading_rad"),
+        optional("axis_px_rad"),
+        optional("refined"),
+        optional("reason"),
+    );
+    let complete = axis.is_some() && refined.is_some() && reason.is_some();
     let mut out = BTreeMap::new();
     for (i, row) in table.rows.iter().enumerate() {
         let line = i + 2;
         let name = row.get(flag).map(String::as_str).unwrap_or("");
-        let parsed = parse_flag(name).ok_or_else(|| ReviewError::Parse {
-            path: path.to_path_buf(),
-            line,
-            message: format!("flag `{name}` is not one of detected, doubtful, corrected"),
-        })?;
-        out.insert(
-            table.number(row, frame, line)?,
-            (
-                parsed,
-                table.number(row, confidence, line)?,
-                Vec2::new(table.number(row, u, line)?, table.number(row, v, line)?),
-            ),
-        );
+        let parsed = parse_flag(name)
+            .filter(|f| {
+                matches!(
+                    f,
+                    WalkerFlag::Detected | WalkerFlag::Doubtful | WalkerFlag::Corrected
+                )
+            })
+            .ok_or_else(|| ReviewError::Parse {
+                path: path.to_path_buf(),
+                line,
+                message: format!("flag `{name}` is not one of detected, doubtful, corrected"),
+            })?;
+        // An empty angle is one the reconstruction did not know.
+        let angle = |column: Option<usize>| -> Result<Option<f64>, ReviewError> {
+            match column {
+                Some(c) if row.get(c).is_some_and(|t| !t.is_empty()) => Ok(Some(table.number(row, c, line)?)),
+                _ => Ok(None),
+            }
+        };
+        let refined = match refined {
+            Some(c) => match row.get(c).map(String::as_str).unwrap_or("") {
+                "0" => false,
+                "1" => true,
+                other => {
+                    return Err(ReviewError::Parse {
+                        path: path.to_path_buf(),
+                        line,
+                        message: format!("`{other}` in column `refined` is not 0 or 1"),
+                    })
+                }
+            },
+            None => false,
+        };
+        let reason = reason
+            .and_then(|c| row.get(c))
+            .filter(|t| !t.is_empty())
+            .map(|t| restore::reason_from_text(t));
+        let walker = WalkerRow {
+            flag: parsed,
+            pixel: Vec2::new(table.number(row, u, line)?, table.number(row, v, line)?),
+            confidence: table.number(row, confidence, line)?,
+            axis_px_rad: angle(axis)?,
+            heading_rad: angle(heading)?,
+            refined,
+            reason,
+        };
+        let frame: u64 = table.number(row, frame, line)?;
+        if out.insert(frame, walker).is_some() {
+            return Err(ReviewError::Parse {
+                path: path.to_path_buf(),
+                line,
+                message: format!("frame {frame} has a second row"),
+            });
+        }
     }
-    Ok(out)
+    Ok((out, complete))
+}
+
+/// A CSV line's fields: split on commas, except inside double quotes (a
+/// doubled quote in them is one quote), as `output::trajectory_csv` quotes
+/// a reason holding a comma.
+fn split_fields(line: &str) -> Vec<String> {
+    let mut fields = Vec::new();
+    let mut field = String::new();
+    let mut quoted = false;
+    let mut chars = line.chars().peekable();
+    while let Some(c) = chars.next() {
+        match c {
+            '"' if quoted && chars.peek() == Some(&'"') => {
+                field.push('"');
+                chars.next();
+            }
+            '"' => quoted = !quoted,
+            ',' if !quoted => fields.push(std::mem::take(&mut field).trim().to_string()),
+            c => field.push(c),
+        }
+    }
+    fields.push(field.trim().to_string());
+    fields
 }
 
 /// A CSV file with a header, read whole.
@@ -356,10 +469,7 @@ impl Table {
             .split(',')
             .map(|s| s.trim().to_string())
             .collect();
-        let rows = lines
-            .filter(|l| !l.trim().is_empty())
-            .map(|l| l.split(',').map(|s| s.trim().to_string()).collect())
-            .collect();
+        let rows = lines.filter(|l| !l.trim().is_empty()).map(split_fields).collect();
         Ok(Self {
             path: path.to_path_buf(),
             header,

@@ -6,8 +6,10 @@
 //! odometry, the expensive pass, runs at most once a session (at the start
 //! when the review reconstructs, else at the first re-run). Once a whole
 //! reconstruction is in memory, a re-run recomputes only the frames the
-//! changed corrections reach ([`reconstruct::rerun`]). The folder's files
-//! are rewritten and the page's view replaced.
+//! changed corrections reach ([`reconstruct::rerun`]); for a folder opened
+//! from its files, that reconstruction is rebuilt from them at the first
+//! re-run (`run::reconstruction_from_files`). The folder's files are
+//! rewritten and the page's view replaced.
 
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex, MutexGuard, RwLock};
@@ -36,7 +38,8 @@ pub struct Rerun {
     /// read back).
     pub camera_pass_computed: bool,
     /// Frames reconstructed again (all of them when no earlier
-    /// reconstruction was in memory, or the change reached everywhere).
+    /// reconstruction was in memory or in the files, or the change reached
+    /// everywhere).
     pub recomputed_frames: usize,
     pub doubtful_frames: usize,
     pub missing_frames: usize,
@@ -241,11 +244,15 @@ impl Session {
         let corrections = lock(&self.edits).corrections()?;
         let kept = lock(&self.pass).clone();
         let mut vo = false;
+        let mut from_files = false;
         let pass = match kept {
             Some(pass) => pass,
             None => {
                 let pass = Arc::new(match self.pass_from_files() {
-                    Ok(pass) => pass,
+                    Ok(pass) => {
+                        from_files = true;
+                        pass
+                    }
                     // A folder whose camera.csv cannot be read: the pass
                     // is made again, visual odometry and all.
                     Err(_) => {
@@ -257,7 +264,15 @@ impl Session {
                 pass
             }
         };
-        let last = lock(&self.last).clone();
+        let mut last = lock(&self.last).clone();
+        if last.is_none() && from_files {
+            // The run as the files have it, so that this first re-run is
+            // windowed too; a folder too old to be rebuilt (or whose files
+            // disagree) is reconstructed whole, as before.
+            last = crate::run::reconstruction_from_files(&self.dir, &pass, &corrections)
+                .ok()
+                .map(|(previous, before)| (Arc::new(previous), before));
+        }
         let (r, recomputed) = match last {
             Some((previous, before)) => {
                 let done = reconstruct::rerun::rerun(

@@ -284,7 +284,8 @@ fn a_correction_at_frame_zero_brings_a_misdetected_run_back_to_the_truth() {
 }
 
 /// A re-run after one local correction recomputes a window of the run, and
-/// gives what reconstructing the whole run with that correction gives.
+/// gives what reconstructing the whole run with that correction gives; so
+/// does the first re-run of the folder reopened from its files.
 #[test]
 fn a_local_rerun_recomputes_a_window_and_matches_a_whole_one() {
     let recording = common::record("window", 2, 40.0);
@@ -329,5 +330,64 @@ fn a_local_rerun_recomputes_a_window_and_matches_a_whole_one() {
         (ate(&part.summary) - whole_ate).abs() < 2e-5,
         "{} vs {whole_ate}",
         ate(&part.summary)
+    );
+
+    // The folder reopened from its files alone: the run is rebuilt from
+    // them, so its first re-run after one more correction recomputes only
+    // a window too, and still gives what a whole reconstruction gives.
+    let reopened = Session::open(session.dir(), None).unwrap();
+    let j = n / 4;
+    let at = reopened.run().frames[j].pixel.expect("a walker at a quarter");
+    reopened
+        .correct(
+            j,
+            Some(Correction::At(geometry::Vec2::new(at.x - 1.0, at.y + 1.5))),
+        )
+        .unwrap();
+    let rerun = reopened.rerun().unwrap();
+    assert!(!rerun.camera_pass_computed);
+    assert!(
+        rerun.recomputed_frames < n * 3 / 4,
+        "reopened: recomputed {} of {n} frames",
+        rerun.recomputed_frames
+    );
+    let corrections = Corrections::load(&session.dir().join("corrections.csv")).unwrap();
+    assert_eq!(corrections.by_frame.len(), 2);
+    let whole =
+        reconstruct::reconstruct(&store, &ReconstructParams::default(), &corrections, &|_| {}).unwrap();
+    let part = reopened.run();
+    let mut differ = 0;
+    for (p, w) in part.frames.iter().zip(&whole.frames) {
+        let alike = p.flag == w.flag
+            && p.reason == w.reason
+            && match (p.pixel, w.walker_px) {
+                (Some(a), Some(b)) => a.distance(b) < 0.05,
+                (a, b) => a.is_none() && b.is_none(),
+            };
+        differ += usize::from(!alike);
+    }
+    eprintln!(
+        "reopened re-run: {} of {n} frames recomputed in {:.2} s; {differ} differ from the whole re-run",
+        rerun.recomputed_frames, rerun.seconds
+    );
+    assert!(
+        differ * 200 <= n,
+        "reopened: {differ} of {n} frames differ from the whole re-run"
+    );
+    assert_eq!(part.frames[j].flag, reconstruct::WalkerFlag::Corrected);
+    for key in [
+        "detected_frames",
+        "doubtful_frames",
+        "corrected_frames",
+        "missing_frames",
+    ] {
+        let whole_summary = serde_json::to_value(&whole.summary).unwrap();
+        assert_eq!(part.summary[key], whole_summary[key], "{key}");
+    }
+    assert!(
+        (ate(&part.summary) - whole.summary.walker.unwrap().ate_m).abs() < 2e-5,
+        "reopened: {} vs {}",
+        ate(&part.summary),
+        whole.summary.walker.unwrap().ate_m
     );
 }
