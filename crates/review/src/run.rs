@@ -502,3 +502,32 @@ impl Table {
         })
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A reason holding a comma (quoted, its quotes doubled) is one field,
+    /// read back as written; the axis and the refinement with it.
+    #[test]
+    fn trajectory_rows_read_back_with_their_reason() {
+        let dir = std::env::temp_dir().join(format!("walkertrack-review-run-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("trajectory.csv");
+        std::fs::write(
+            &path,
+            "t,x,y,frame,flag,confidence,heading_rad,u_px,v_px,camera_step,axis_px_rad,refined,reason\n\
+             0.0,0,0,0,detected,1.000,0.5000,10.000,20.000,origin,-0.5000,1,\n\
+             0.1,0,0,1,doubtful,0.400,,11.000,21.000,both,,0,\"not moving, and \"\"here\"\"\"\n",
+        )
+        .unwrap();
+        let (rows, complete) = read_trajectory(&path).unwrap();
+        std::fs::remove_dir_all(&dir).unwrap();
+        assert!(complete);
+        assert_eq!(rows[&0].reason, None);
+        assert_eq!((rows[&0].axis_px_rad, rows[&0].refined), (Some(-0.5), true));
+        assert_eq!(rows[&1].reason, Some("not moving, and \"here\""));
+        assert_eq!((rows[&1].heading_rad, rows[&1].refined), (None, false));
+        assert_eq!(rows[&1].flag, WalkerFlag::Doubtful);
+    }
+}

@@ -336,6 +336,16 @@ fn a_local_rerun_recomputes_a_window_and_matches_a_whole_one() {
     // them, so its first re-run after one more correction recomputes only
     // a window too, and still gives what a whole reconstruction gives.
     let reopened = Session::open(session.dir(), None).unwrap();
+    // Why each frame is doubtful or missing comes back from trajectory.csv
+    // (and reconstruction.json), not only after a re-run.
+    let reasons = |run: &review::run::RunView| -> Vec<Option<&'static str>> {
+        run.frames.iter().map(|f| f.reason).collect()
+    };
+    assert_eq!(
+        reasons(&reopened.run()),
+        reasons(&part),
+        "reasons kept in the files"
+    );
     let j = n / 4;
     let at = reopened.run().frames[j].pixel.expect("a walker at a quarter");
     reopened

@@ -210,6 +210,26 @@ fn parse_error(path: &Path, line: usize, field: &str, message: impl Into<String>
     }
 }
 
+/// A row's fields, split on the commas outside double quotes: a
+/// reconstruction's `trajectory.csv` quotes a doubtful frame's reason when it
+/// holds a comma, and that is still one field.
+fn split_row(row: &str) -> Vec<&str> {
+    let mut fields = Vec::new();
+    let (mut start, mut quoted) = (0, false);
+    for (i, c) in row.char_indices() {
+        match c {
+            '"' => quoted = !quoted,
+            ',' if !quoted => {
+                fields.push(&row[start..i]);
+                start = i + 1;
+            }
+            _ => {}
+        }
+    }
+    fields.push(&row[start..]);
+    fields
+}
+
 fn parse_csv(text: &str, path: &Path) -> Result<Track, SimError> {
     let mut rows = text
         .lines()
@@ -262,7 +282,7 @@ fn parse_csv(text: &str, path: &Path) -> Result<Track, SimError> {
     let mut times_s = Vec::new();
     let mut points = Vec::new();
     for (line, row) in rows {
-        let fields: Vec<&str> = row.split(',').collect();
+        let fields = split_row(row);
         if fields.len() != names.len() {
             let field = names.get(fields.len()).map_or("columns", String::as_str);
             return Err(parse_error(

@@ -71,6 +71,15 @@ fn csv_replay_reproduces_its_file_after_placement() {
     assert_eq!(w.duration_s(), 4.5);
 }
 
+/// A reconstruction's `trajectory.csv` quotes a reason holding a comma: one
+/// field, the row still as wide as the header.
+#[test]
+fn a_quoted_field_with_a_comma_is_one_field() {
+    let text = "t,x,y,frame,reason\n0,0,0,0,\n1,0.1,0,1,\"not moving, and not yet seen moving from here\"\n";
+    let track = parse_csv_text(text).unwrap();
+    assert_eq!(track.times_s(), &[0.0, 1.0]);
+}
+
 #[test]
 fn interpolates_between_samples_and_stops_at_the_end() {
     let track = parse_csv_text("t,x,y\n0,0,0\n1,0.1,0\n2,0.1,0.2\n").unwrap();
