@@ -83,17 +83,48 @@ fn render(stem: &Path, fig: &impl Figure) -> Result<Vec<PathBuf>, AnalysisError>
         path: path.to_path_buf(),
         message,
     };
-    {
-        let root = BitMapBackend::new(&png, fig.size()).into_drawing_area();
-        fig.draw(&root).map_err(|m| fail(&png, m))?;
-        root.present().map_err(|e| fail(&png, e.to_string()))?;
+    // Drawn under a temporary name, renamed into place: a plot is never
+    // seen half-written, and never written through a symbolic link.
+    let (png_tmp, svg_tmp) = (temporary(&png), temporary(&svg));
+    let drawn = (|| {
+        {
+            let root = BitMapBackend::new(&png_tmp, fig.size()).into_drawing_area();
+            fig.draw(&root).map_err(|m| fail(&png, m))?;
+            root.present().map_err(|e| fail(&png, e.to_string()))?;
+        }
+        {
+            let root = SVGBackend::new(&svg_tmp, fig.size()).into_drawing_area();
+            fig.draw(&root).map_err(|m| fail(&svg, m))?;
+            root.present().map_err(|e| fail(&svg, e.to_string()))?;
+        }
+        for (from, to) in [(&png_tmp, &png), (&svg_tmp, &svg)] {
+            if std::fs::symlink_metadata(to).is_ok_and(|m| m.file_type().is_symlink()) {
+                return Err(fail(
+                    to,
+                    "is a symbolic link; plots are never written through one".to_string(),
+                ));
+            }
+            std::fs::rename(from, to).map_err(|e| fail(to, e.to_string()))?;
+        }
+        Ok(())
+    })();
+    if drawn.is_err() {
+        let _ = std::fs::remove_file(&png_tmp);
+        let _ = std::fs::remove_file(&svg_tmp);
     }
-    {
-        let root = SVGBackend::new(&svg, fig.size()).into_drawing_area();
-        fig.draw(&root).map_err(|m| fail(&svg, m))?;
-        root.present().map_err(|e| fail(&svg, e.to_string()))?;
-    }
-    Ok(vec![png, svg])
+    drawn.map(|()| vec![png, svg])
+}
+
+/// A hidden name beside `path` with its extension (the backends choose the
+/// format by it), this process's own.
+fn temporary(path: &Path) -> PathBuf {
+    let stem = path
+        .file_stem()
+        .map_or_else(String::new, |s| s.to_string_lossy().into_owned());
+    let ext = path
+        .extension()
+        .map_or_else(String::new, |e| e.to_string_lossy().into_owned());
+    path.with_file_name(format!(".{stem}.walkertrack-{}.tmp.{ext}", std::process::id()))
 }
 
 fn caption_style() -> TextStyle<'static> {
