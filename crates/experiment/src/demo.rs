@@ -2,7 +2,9 @@
 //! report a biologist reads (`walkertrack demo`). The closed loop tracks
 //! and records the ant; the recording is reconstructed (the walker put on
 //! the ground with wheel odometry, visual odometry and both fused); the
-//! fused trajectory is analysed; the figures and `report.html` are written.
+//! fused trajectory is analysed; the figures, the floor's mosaic
+//! (`mosaic.png`, as `walkertrack report` makes it) and `report.html` are
+//! written.
 //!
 //! Also owns what the demo and the validation share: [`track`] (one run
 //! recorded and reconstructed, the walker under each camera source, their
@@ -12,8 +14,10 @@ use std::path::{Path, PathBuf};
 
 use analysis::{plot, AnalysisError, AnalysisParams, Report, Trajectory};
 use geometry::{Pose2, Vec2};
+use reconstruct::mosaic::{self, MosaicParams};
 use reconstruct::{
-    output, reconstruct_file, walker_on_ground, Corrections, FrameResult, ReconstructParams, Reconstruction,
+    output, reconstruct_file, walker_on_ground, CameraSource, Corrections, FrameResult, FrameStore,
+    ReconstructParams, Reconstruction,
 };
 use serde::Serialize;
 use tracker::TrackerParams;
@@ -296,7 +300,8 @@ pub struct DemoSummary {
 
 /// Runs the demo into `out` and returns its figures. Writes the run's
 /// files (`recording.mcap`, `log.csv`, the reconstruction's four files,
-/// `analysis.json`, `demo.json`), `figures/` and `report.html`.
+/// `analysis.json`, `demo.json`), `figures/`, `mosaic.png` and
+/// `report.html`.
 pub fn demo(params: &DemoParams, out: &Path) -> Result<DemoSummary, PipelineError> {
     let mut scenario = sim::Scenario::named(&params.scenario)?;
     scenario.seed = params.seed;
@@ -358,8 +363,67 @@ pub fn demo(params: &DemoParams, out: &Path) -> Result<DemoSummary, PipelineErro
     };
     write_json(&out.join("demo.json"), &summary)?;
     let figures = demo_figures(&out.join("figures"), &tracked, &report, &truth_report)?;
-    demo_page(&summary, &figures)?.write(&out.join("report.html"))?;
+    let mosaic_png = demo_mosaic(out, r)?;
+    demo_page(&summary, &figures, &mosaic_png)?.write(&out.join("report.html"))?;
     Ok(summary)
+}
+
+/// The name of the floor's mosaic in the output folder (as `walkertrack
+/// review` and `walkertrack report` name it).
+pub const MOSAIC_FILE: &str = "mosaic.png";
+
+/// `out/mosaic.png`: the frames of the recording pasted by the chosen
+/// camera trajectory, the walker's path over them (`reconstruct::mosaic`,
+/// as `walkertrack report` draws it); its PNG bytes, for the report. Only
+/// the frames the camera moved a quarter view between are read again: a
+/// second or two on top of the run.
+fn demo_mosaic(out: &Path, r: &Reconstruction) -> Result<Vec<u8>, PipelineError> {
+    let poses: Vec<Pose2> = r
+        .frames
+        .iter()
+        .map(|f| match r.summary.camera {
+            CameraSource::Ro => f.camera_ro.unwrap_or(f.camera_fused.pose),
+            CameraSource::Mvo => f.camera_mvo,
+            CameraSource::Fused => f.camera_fused.pose,
+        })
+        .collect();
+    // The walker in the camera trajectory's frame (not trajectory.csv's,
+    // whose origin is the walker's first position): the mosaic's frame.
+    let walker: Vec<Option<Vec2>> = r
+        .frames
+        .iter()
+        .zip(&poses)
+        .map(|(f, pose)| f.walker_px.map(|p| r.camera_model.pixel_to_ground(pose, p)))
+        .collect();
+    let store = recording::Recording::open(&out.join(RECORDING_FILE)).map_err(ExperimentError::from)?;
+    // The reconstruction's reader (its frame type), not the recording's own.
+    let mut reader = FrameStore::reader(&store)?;
+    let image = mosaic::build(
+        reader.as_mut(),
+        &r.camera_model,
+        &poses,
+        &walker,
+        &MosaicParams::default(),
+    )?;
+    let png = encode_rgb_png(image.width_px, image.height_px, &image.rgb)?;
+    crate::output::write_file(&out.join(MOSAIC_FILE), &png, true)?;
+    Ok(png)
+}
+
+/// RGB pixels as PNG bytes.
+fn encode_rgb_png(width_px: u32, height_px: u32, rgb: &[u8]) -> Result<Vec<u8>, PipelineError> {
+    let mut bytes = Vec::with_capacity(rgb.len() / 2);
+    let mut encoder = png::Encoder::new(&mut bytes, width_px, height_px);
+    encoder.set_color(png::ColorType::Rgb);
+    encoder.set_depth(png::BitDepth::Eight);
+    let error = |e: png::EncodingError| PipelineError::Invalid {
+        what: "the mosaic's PNG",
+        message: e.to_string(),
+    };
+    let mut writer = encoder.write_header().map_err(error)?;
+    writer.write_image_data(rgb).map_err(error)?;
+    writer.finish().map_err(error)?;
+    Ok(bytes)
 }
 
 /// Serialises `value` as pretty JSON into `path`.
@@ -438,7 +502,7 @@ fn mm(m: f64) -> String {
     format!("{:.3}", m * 1e3)
 }
 
-fn demo_page(s: &DemoSummary, f: &DemoFigures) -> Result<Page, PipelineError> {
+fn demo_page(s: &DemoSummary, f: &DemoFigures, mosaic_png: &[u8]) -> Result<Page, PipelineError> {
     let minutes = s.duration_s / 60.0;
     let mut page = Page::new(
         "walkertrack demo: a simulated ant, tracked and measured",
@@ -532,6 +596,13 @@ fn demo_page(s: &DemoSummary, f: &DemoFigures) -> Result<Page, PipelineError> {
          (they overlap at this scale). Axes: x along the first image's columns, y up in the first image.",
     )])?;
 
+    page.heading("Where it went");
+    page.image(
+        mosaic_png,
+        "The floor the camera saw, its frames pasted by the camera trajectory, and the walker's path (red, \
+         its start green). Axes as on a map: the first camera's x to the right, y up. mosaic.png beside this page.",
+    );
+
     page.heading("How it moves: MSD and gamma");
     page.paragraph(&format!(
         "The mean squared displacement (MSD) says how far the walker gets, on average, in a given time. \
@@ -569,7 +640,8 @@ fn demo_page(s: &DemoSummary, f: &DemoFigures) -> Result<Page, PipelineError> {
     page.small(&format!(
         "walkertrack {}, scenario {}, seed {}. Everything random is seeded: the same command gives the same numbers. \
          Files beside this page: recording.mcap (every frame, encoder tick and decision), trajectory.csv / trajectory.json \
-         (the reconstructed path, yupi's format), camera.csv, reconstruction.json, analysis.json (every statistic), demo.json, figures/.",
+         (the reconstructed path, yupi's format), camera.csv, reconstruction.json, analysis.json (every statistic), demo.json, \
+         mosaic.png (the floor, the path over it), figures/.",
         s.software_version, s.scenario, s.seed
     ));
     Ok(page)

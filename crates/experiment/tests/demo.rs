@@ -43,6 +43,7 @@ fn a_short_demo_tracks_reconstructs_analyses_and_reports() {
         "trajectory.csv",
         "analysis.json",
         "demo.json",
+        "mosaic.png",
         "report.html",
     ] {
         assert!(out.join(file).is_file(), "{file} missing");
@@ -50,9 +51,13 @@ fn a_short_demo_tracks_reconstructs_analyses_and_reports() {
     let html = std::fs::read_to_string(out.join("report.html")).unwrap();
     assert_eq!(
         html.matches("src=\"data:image/png;base64,").count(),
-        4,
-        "four embedded figures"
+        5,
+        "four embedded figures and the mosaic"
     );
+    assert!(html.contains("Where it went"), "the mosaic's section");
+    assert!(std::fs::read(out.join("mosaic.png"))
+        .unwrap()
+        .starts_with(b"\x89PNG"));
     assert!(
         !html.contains("http://") && !html.contains("https://"),
         "nothing fetched from the network"
