@@ -17,7 +17,10 @@ fn walkertrack(args: &[&str]) -> Output {
 }
 
 fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("walkertrack-review-cli-{}-{name}", std::process::id()));
+    // In cargo's scratch folder for tests, one per test name: a rerun
+    // replaces the last run's files instead of leaving more behind.
+    let dir =
+        std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("walkertrack-review-cli-{name}"));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     dir
