@@ -200,6 +200,11 @@ fn absurd_numbers_are_refused_with_their_reason_before_any_work() {
         &out,
     );
     refused(
+        &["demo", "--duration", "1e6", "--out", o],
+        &["--duration", "1e6 s is longer than a day"],
+        &out,
+    );
+    refused(
         &["simulate", "--scenario", "atta", "--duration", "NaN", "--out", o],
         &["--duration", "not a finite number"],
         &out,
