@@ -434,8 +434,19 @@ fn sigterm_ends_validate_cleanly_with_the_run_under_way_recorded() {
     let out = dir.join("validation");
     let child = Command::new(env!("CARGO_BIN_EXE_walkertrack"))
         .args([
-            "validate", "--scenario", "lcd", "--runs", "3", "--threads", "1", "--duration", "600", "--quiet",
-            "--keep-recordings", "--out", s(&out),
+            "validate",
+            "--scenario",
+            "lcd",
+            "--runs",
+            "3",
+            "--threads",
+            "1",
+            "--duration",
+            "600",
+            "--quiet",
+            "--keep-recordings",
+            "--out",
+            s(&out),
         ])
         .stderr(std::process::Stdio::piped())
         .spawn()
@@ -446,7 +457,10 @@ fn sigterm_ends_validate_cleanly_with_the_run_under_way_recorded() {
         assert!(started.elapsed().as_secs() < 60, "the first run did not start");
         std::thread::sleep(std::time::Duration::from_millis(50));
     }
-    let killed = Command::new("kill").args(["-TERM", &child.id().to_string()]).status().unwrap();
+    let killed = Command::new("kill")
+        .args(["-TERM", &child.id().to_string()])
+        .status()
+        .unwrap();
     assert!(killed.success());
     let o = child.wait_with_output().unwrap();
     let e = stderr(&o);
@@ -455,7 +469,10 @@ fn sigterm_ends_validate_cleanly_with_the_run_under_way_recorded() {
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(run.join("summary.json")).unwrap()).unwrap();
     assert_eq!(summary["stop_reason"], "interrupted");
-    assert!(!out.join("runs/run-02").exists(), "no new run starts after the signal");
+    assert!(
+        !out.join("runs/run-02").exists(),
+        "no new run starts after the signal"
+    );
     let o = walkertrack(&["inspect", "--json", s(&run.join("recording.mcap"))]);
     let inspected: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(inspected["complete"], true, "{inspected}");
