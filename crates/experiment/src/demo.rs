@@ -45,6 +45,11 @@ pub enum PipelineError {
         recording: std::path::PathBuf,
         summary: std::path::PathBuf,
     },
+    #[error(
+        "interrupted while reconstructing: {} is whole; `walkertrack reconstruct` it again",
+        recording.display()
+    )]
+    InterruptedReconstructing { recording: std::path::PathBuf },
 }
 
 impl From<reconstruct::ReconstructError> for PipelineError {
@@ -134,6 +139,13 @@ pub fn track(
     };
     let reconstruction =
         reconstruct_file(&dir.join(RECORDING_FILE), &params, &Corrections::default(), &tick)?;
+    // The reconstruction does not look at the request (it has no frames to
+    // lose); once it is done, nothing more is started.
+    if stop.requested() {
+        return Err(PipelineError::InterruptedReconstructing {
+            recording: dir.join(RECORDING_FILE),
+        });
+    }
     if let Some(bar) = bar {
         bar.finish_and_clear();
     }
