@@ -675,6 +675,21 @@ fn tracking_track(
             format!("the reconstruction overflows at frame {i}"),
         ));
     }
+    if let Some(i) = walker
+        .iter()
+        .position(|p| !plausible_coordinate(p.x) || !plausible_coordinate(p.y))
+    {
+        return Err(parse_error(
+            path,
+            keys.line_of("r_ac"),
+            "r_ac",
+            format!(
+                "frame {i} rebuilds the walker at ({}, {}) m, {COORDINATE_WHY}",
+                limits::number(walker[i].x),
+                limits::number(walker[i].y)
+            ),
+        ));
+    }
     let times_s = (0..n).map(|k| k as f64 / raw.fps).collect();
     Ok(Track {
         times_s,

@@ -182,6 +182,10 @@ fn yupi_trajectory_json_with_dt_or_t() {
         .to_string();
     assert!(e.contains(":3") || e.contains("line 3"), "{e}");
     assert!(e.contains("1000 m"), "{e}");
+    let far_tracking =
+        r#"{"fps": 30, "r_ac": [[0, 0], [1e12, 0]], "affine_params": [[0, 0, 0, 1], [0, 0, 0, 1]]}"#;
+    let e = parse_track(far_tracking, &path, 6300.0).unwrap_err().to_string();
+    assert!(e.contains("r_ac") && e.contains("1000 m"), "{e}");
     let with_dt = r#"{"axes": [[0.0, 0.1, 0.3], [0, 0.2, 0.2]], "id": "ant 3",
         "diff_est": {"method": 0, "window_type": 0, "accuracy": 1}, "dt": 0.5, "t_0": 2.0}"#;
     let t = parse_track(with_dt, &path, 6300.0).unwrap();
