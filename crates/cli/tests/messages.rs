@@ -15,7 +15,9 @@ fn walkertrack(args: &[&str]) -> Output {
 }
 
 fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("walkertrack-messages-{}-{name}", std::process::id()));
+    // In cargo's scratch folder for tests, one per test name, as the
+    // other CLI tests: a rerun replaces the last run's files.
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("walkertrack-messages-{name}"));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     dir
