@@ -39,7 +39,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     let params = DemoParams {
         seed: args.seed,
         duration_s: args.duration,
-        threads: args.threads,
+        threads: crate::limits::threads(args.threads)?,
         overwrite: args.overwrite,
         progress: !args.quiet,
         stop: crate::signals::stop()?,

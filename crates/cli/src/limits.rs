@@ -15,6 +15,15 @@ pub fn flag<T>(name: &str, checked: Result<T, LimitError>) -> anyhow::Result<T> 
     checked.map_err(|e| anyhow::anyhow!("--{name}: {e}"))
 }
 
+/// `--threads`: 0 (every core) to 1024; each is an operating-system
+/// thread with its own buffers, and no machine this runs on has more cores.
+pub fn threads(value: usize) -> anyhow::Result<usize> {
+    flag(
+        "threads",
+        limits::count_within(value as u64, 0, 1024, "worker threads; 0 means one per core").map(|_| value),
+    )
+}
+
 /// `--fps` of footage.
 pub fn fps(value: f64) -> anyhow::Result<f64> {
     flag(

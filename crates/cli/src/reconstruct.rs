@@ -112,7 +112,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     if let Some(camera) = camera {
         params.camera = camera;
     }
-    params.threads = args.threads;
+    params.threads = crate::limits::threads(args.threads)?;
     if args.no_refine {
         params.refine.enabled = false;
     }

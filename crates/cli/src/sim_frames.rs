@@ -42,7 +42,15 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         seed: args.seed,
     };
     let scenario = choice.load()?;
-    anyhow::ensure!(args.frames > 0, "--frames must be at least 1");
+    crate::limits::flag(
+        "frames",
+        config::limits::count_within(
+            args.frames,
+            1,
+            1_000_000,
+            "frames rendered, one PNG of about 130 kB each (1e6 is 130 GB)",
+        ),
+    )?;
     let mut sim = sim::Simulator::new(&scenario).context("cannot build the simulated world")?;
     prepare_dir(&args.out, args.overwrite)?;
     let truth_path = args.out.join("truth.csv");

@@ -72,7 +72,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     let params = ValidateParams {
         runs: args.runs,
         seed: args.seed,
-        threads: args.threads,
+        threads: limits::threads(args.threads)?,
         turn_step_m: args.turn_step,
         keep_recordings: args.keep_recordings,
         overwrite: args.overwrite,

@@ -235,6 +235,34 @@ fn absurd_numbers_are_refused_with_their_reason_before_any_work() {
     );
     assert!(e.contains("fast.toml:3"), "{e}");
     refused(
+        &[
+            "sim-frames",
+            "--scenario",
+            "atta",
+            "--frames",
+            "100000000000",
+            "--out",
+            o,
+        ],
+        &["--frames", "outside 1 to 1000000"],
+        &out,
+    );
+    refused(
+        &[
+            "validate",
+            "--scenario",
+            "lcd",
+            "--runs",
+            "2",
+            "--threads",
+            "100000",
+            "--out",
+            o,
+        ],
+        &["--threads", "100000 is outside 0 to 1024"],
+        &out,
+    );
+    refused(
         &["validate", "--scenario", "lcd", "--runs", "100000000", "--out", o],
         &["--runs", "100000000 is outside 1 to 1000"],
         &out,
