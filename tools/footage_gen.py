@@ -81,6 +81,10 @@ DEFAULTS = dict(
     pause_s=1.2,  # mean pause (0: never pauses)
     accel_mm_s2=150.0,
     camera="stopgo",  # stopgo | smooth | fixed
+    # a recorded robot-and-ant track (yupi's tracking JSON, data/README.md):
+    # walker and camera replay it (its frame rate; --frames at most its length)
+    track="",
+    track_pixels_per_m=6300.0,
     trigger_frac=0.35,  # stopgo: starts when the walker is this far from the centre (fraction of the half-height)
     settle_frac=0.04,  # stopgo: stops when it is this close
     cam_speed_mm_s=60.0,
@@ -199,6 +203,15 @@ PRESETS = {
         noise=1.5,
         blur=0.5,
     ),
+    # the camera and the walker of a real run (data/robot-ant-track.json, the
+    # earlier instrument's: 59.94 fps, the robot following an ant for 73 s,
+    # turning 134 degrees) over a brick photograph, the fly sprite as the ant
+    "robot-track": dict(
+        BRICK_ANT,
+        track=os.path.join(ROOT, "data", "robot-ant-track.json"),
+        frames=4371,
+        jpeg=85,
+    ),
 }
 
 
@@ -305,6 +318,62 @@ def simulate(p, rng):
                     wobble_target = rng.uniform(-0.35, 0.35)
                     wobble_left = rng.exponential(6.0)
                 theta += float(np.clip(wrap(wobble_target - theta), -rot_max * dt, rot_max * dt))
+    return np.array(rows)
+
+
+def replay_track(p):
+    """Walker and camera at every frame time from a recorded track: yupi's
+    tracking JSON (`r_ac`, the ant's pixel in each frame; `affine_params`,
+    the ground's similarity motion between frames; data/README.md gives the
+    convention), rebuilt on the ground as yupi does, then moved so that
+    frame 0's camera is at (0, 0) with heading 0. The walker's whole-pixel
+    positions are smoothed (Gaussian, sigma 3 frames) so that the truth is
+    a walker's path, not its quantisation; its heading is its direction of
+    travel over 0.2 s, kept while it stands still (under 2 mm/s)."""
+    with open(p["track"]) as f:
+        track = json.load(f)
+    ppm = p["track_pixels_per_m"]
+    n = min(int(p["frames"]), len(track["r_ac"]))
+    p["frames"] = n
+    p["fps"] = float(track["fps"])
+    fps = p["fps"]
+    px = np.array(track["r_ac"][:n], dtype=np.float64)
+    aff = np.array(track["affine_params"][:n], dtype=np.float64)
+    # the original frames were 1920 x 1080: their centre is the camera's
+    centre = np.array([959.5 / ppm, -539.5 / ppm])
+    theta_c = np.cumsum(-aff[:, 0])
+    cam = np.zeros((n, 2))
+    walker = np.zeros((n, 2))
+    c = np.zeros(2)
+    for k in range(n):
+        rt = rot(theta_c[k]).T
+        if k > 0:
+            c = c + rt @ -np.array([aff[k, 1] / ppm, -aff[k, 2] / ppm])
+        walker[k] = rt @ np.array([px[k, 0] / ppm, -px[k, 1] / ppm]) + c
+        cam[k] = rt @ centre + c
+    # smooth the walker's whole pixels: a Gaussian of 3 frames
+    kern = np.exp(-0.5 * (np.arange(-9, 10) / 3.0) ** 2)
+    kern /= kern.sum()
+    padded = np.pad(walker, ((9, 9), (0, 0)), mode="edge")
+    walker = np.stack([np.convolve(padded[:, i], kern, mode="valid") for i in range(2)], axis=1)
+    # the image's +u axis on the ground: R(theta_c)^T (1, 0)
+    phi = -theta_c
+    r0 = rot(-phi[0])
+    walker = (r0 @ (walker - cam[0]).T).T
+    cam_rel = (r0 @ (cam - cam[0]).T).T
+    phi = np.array([wrap(a - phi[0]) for a in phi])
+    lag = max(1, int(round(0.1 * fps)))
+    heading, rows = 0.0, []
+    for k in range(n):
+        a, b = walker[max(0, k - lag)], walker[min(n - 1, k + lag)]
+        speed = float(np.hypot(*(b - a))) / ((min(n - 1, k + lag) - max(0, k - lag)) / fps)
+        if speed > 0.002:
+            heading = math.atan2(b[1] - a[1], b[0] - a[0])
+        rows.append((k / fps, walker[k, 0], walker[k, 1], cam_rel[k, 0], cam_rel[k, 1], phi[k], heading, speed,
+                     0 if speed > 0.002 else 1))
+    # before the first motion, the first heading it walks in
+    first = next((i for i, r in enumerate(rows) if r[8] == 0), 0)
+    rows = [r[:6] + (rows[first][6],) + r[7:] if i < first else r for i, r in enumerate(rows)]
     return np.array(rows)
 
 
@@ -447,7 +516,7 @@ def render(p, out_dir):
     mpp = p["m_per_px"]
     tmpp = p["floor_m_per_px"] or mpp
 
-    traj = simulate(p, rng)
+    traj = replay_track(p) if p["track"] else simulate(p, rng)
     floor = load_floor(p)
     if p["walker_contrast"] is not None:
         p["walker_mean"] = float(np.median(floor)) + p["walker_contrast"]

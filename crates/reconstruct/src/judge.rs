@@ -15,6 +15,17 @@
 //! centroid is that of the visible part, up to half a body from its centre.
 //! One over `max_area_ratio` times it has something else moving with it.
 //! Cost: `O(n w)` for `n` frames and a window of `w`.
+//!
+//! **Fading.** A walker does not vanish into a floor of its own grey in one
+//! frame: in the frames before a stretch seen only in part, and after it,
+//! the visible part already pulls the centroid off the body while the size
+//! is still within bounds. So the detected frames within
+//! `PART_MARGIN_S` of a frame seen only in part are doubtful too.
+//!
+//! **Faint motion.** A frame placed by a motion candidate barely above the
+//! differences' noise (`confidence` under `MIN_UNREFINED_CONFIDENCE`) that
+//! the refinement could not confirm (no compact region of the walker's
+//! polarity around it) rests on a few noisy pixels: doubtful.
 
 use geometry::Vec2;
 
@@ -159,6 +170,48 @@ fn size_doubts(
     doubts
 }
 
+/// Seconds on each side of a frame seen only in part whose detections are
+/// doubtful too (3 frames at 30 fps).
+const PART_MARGIN_S: f64 = 0.1;
+
+/// Motion confidence (strength over the noise level, 0 to 1) under which an
+/// unrefined motion detection is doubtful.
+const MIN_UNREFINED_CONFIDENCE: f64 = 0.5;
+
+/// Flags the detected frames beside a stretch seen only in part, and those
+/// resting on a faint motion alone (the module's doc). Run after
+/// [`judge_size`].
+pub(crate) fn judge_fading(results: &mut [FrameResult], sizes: &[Option<Sizes>]) {
+    let in_part = |r: &FrameResult| {
+        matches!(
+            r.judged.reason,
+            Some(Reason::SmallerThanUsual | Reason::ShorterThanUsual)
+        )
+    };
+    let part_times: Vec<f64> = results.iter().filter(|r| in_part(r)).map(|r| r.time_s).collect();
+    for (k, r) in results.iter_mut().enumerate() {
+        if r.judged.flag != WalkerFlag::Detected {
+            continue;
+        }
+        // The frames seen in part just before and just after this one.
+        let after = part_times.partition_point(|&t| t < r.time_s);
+        let beside = part_times[after.saturating_sub(1)..(after + 1).min(part_times.len())]
+            .iter()
+            .any(|t| (t - r.time_s).abs() <= PART_MARGIN_S + 1e-9);
+        let faint = sizes[k].is_some_and(|s| s.found.0 == SizeKind::Motion && s.refined_px.is_none())
+            && r.judged.confidence < MIN_UNREFINED_CONFIDENCE;
+        let reason = if beside {
+            Reason::BesideSeenInPart
+        } else if faint {
+            Reason::WeaklySeen
+        } else {
+            continue;
+        };
+        r.judged.flag = WalkerFlag::Doubtful;
+        r.judged.reason = Some(reason);
+    }
+}
+
 /// Flags a detected walker that would have moved faster than is plausible
 /// since the last trusted position.
 pub(crate) fn judge_speed(results: &mut [FrameResult], max_speed_m_s: f64) {
@@ -184,6 +237,82 @@ pub(crate) fn judge_speed(results: &mut [FrameResult], max_speed_m_s: f64) {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::frame_result::{Judgement, Measurement, Truth};
+    use crate::fusion::{FusedPose, StepSource};
+    use geometry::Pose2;
+
+    /// Frame `k` of a 30 fps run, detected with `confidence`.
+    fn detected_frame(k: usize, confidence: f64) -> FrameResult {
+        let origin = Pose2::IDENTITY;
+        FrameResult {
+            position: k,
+            frame: k as u64,
+            time_s: k as f64 / 30.0,
+            measured: Measurement::camera_only(
+                None,
+                origin,
+                true,
+                Default::default(),
+                FusedPose {
+                    pose: origin,
+                    source: StepSource::Mvo,
+                    step_sigma_m: 0.0,
+                },
+            ),
+            judged: Judgement {
+                flag: WalkerFlag::Detected,
+                reason: None,
+                confidence,
+            },
+            truth: Truth::default(),
+        }
+    }
+
+    #[test]
+    fn frames_beside_a_walker_seen_in_part_and_faint_unrefined_motions_are_doubted() {
+        let mut results: Vec<FrameResult> = (0..40).map(|k| detected_frame(k, 0.9)).collect();
+        for k in 20..=22 {
+            results[k].judged.flag = WalkerFlag::Doubtful;
+            results[k].judged.reason = Some(Reason::SmallerThanUsual);
+        }
+        // Doubtful for another reason: no fading around it.
+        results[8].judged.flag = WalkerFlag::Doubtful;
+        results[8].judged.reason = Some(Reason::TooFast);
+        let mut sizes: Vec<Option<Sizes>> = (0..40).map(|_| refined(150.0)).collect();
+        let unrefined = Some(Sizes {
+            found: (SizeKind::Motion, 150.0),
+            refined_px: None,
+            refined_length_px: None,
+        });
+        // Faint and unrefined; faint but refined; unrefined but strong.
+        results[30].judged.confidence = 0.3;
+        sizes[30] = unrefined;
+        results[32].judged.confidence = 0.3;
+        results[34].judged.confidence = 0.8;
+        sizes[34] = unrefined;
+        judge_fading(&mut results, &sizes);
+        let doubted: Vec<(usize, Reason)> = results
+            .iter()
+            .enumerate()
+            .filter(|(k, r)| r.judged.flag == WalkerFlag::Doubtful && !(20..=22).contains(k) && *k != 8)
+            .map(|(k, r)| (k, r.judged.reason.unwrap()))
+            .collect();
+        let beside = Reason::BesideSeenInPart;
+        assert_eq!(
+            doubted,
+            vec![
+                (17, beside),
+                (18, beside),
+                (19, beside),
+                (23, beside),
+                (24, beside),
+                (25, beside),
+                (30, Reason::WeaklySeen),
+            ]
+        );
+        assert_eq!(results[8].judged.reason, Some(Reason::TooFast));
+        assert_eq!(results[21].judged.reason, Some(Reason::SmallerThanUsual));
+    }
 
     fn refined(area: f64) -> Option<Sizes> {
         Some(Sizes {

@@ -29,7 +29,7 @@ use crate::detect::DetectionParams;
 pub use crate::frame_result::{FrameResult, Judgement, Measurement, Truth, WalkerFlag};
 use crate::frames::FrameStore;
 use crate::fusion::{fuse, FusedPose, FusionParams, VisualStep};
-use crate::judge::{judge_size, judge_speed, SizeKind, Sizes};
+use crate::judge::{judge_fading, judge_size, judge_speed, SizeKind, Sizes};
 use crate::locate::{locate, Anchor, Evidence, LocateInput, Located};
 use crate::metrics::{camera_errors, path_length, walker_errors, CameraErrors, WalkerErrors};
 use crate::motion::{self, LevelImage, Polarity};
@@ -598,6 +598,7 @@ pub fn reconstruct_with(
         params.detection.max_area_ratio,
         params.detection.min_length_fraction,
     );
+    judge_fading(&mut results, &sizes);
     judge_speed(&mut results, params.detection.max_speed_m_s);
     orient(&mut results, params.camera);
     add_truth(&mut results, measured);

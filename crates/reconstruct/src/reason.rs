@@ -31,6 +31,11 @@ pub enum Reason {
     LargerThanWalker,
     /// It would have moved faster than a walker does.
     TooFast,
+    /// Next to frames where the walker was seen only in part: it fades
+    /// into and out of a floor of its own grey over a few frames.
+    BesideSeenInPart,
+    /// Found by a faint motion alone, which the refinement could not confirm.
+    WeaklySeen,
     /// A reason read from a file that this version does not name (written
     /// by a person or another version), kept as it was (each distinct text
     /// stored once for the process, at most `MAX_OTHER` of them).
@@ -39,7 +44,7 @@ pub enum Reason {
 
 /// Every reason the pipeline gives (all but `Other`): what a file's text is
 /// looked up in. A new reason goes here too.
-const NAMED: [Reason; 10] = [
+const NAMED: [Reason; 12] = [
     Reason::NoWalkerFound,
     Reason::Reacquired,
     Reason::SizeMismatch,
@@ -50,6 +55,8 @@ const NAMED: [Reason; 10] = [
     Reason::ShorterThanUsual,
     Reason::LargerThanWalker,
     Reason::TooFast,
+    Reason::BesideSeenInPart,
+    Reason::WeaklySeen,
 ];
 
 impl Reason {
@@ -66,6 +73,8 @@ impl Reason {
             Reason::ShorterThanUsual => "seen only in part: shorter than the walker's usual length",
             Reason::LargerThanWalker => "larger than the walker: something else moved with it",
             Reason::TooFast => "jumped faster than a walker moves",
+            Reason::BesideSeenInPart => "next to frames where it was seen only in part",
+            Reason::WeaklySeen => "seen by a faint motion only, not confirmed by its shape",
             Reason::Other(text) => text,
         }
     }
