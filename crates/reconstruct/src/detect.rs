@@ -70,6 +70,11 @@ pub struct DetectionParams {
     /// a few grey levels of re-coding stand out of a noise floor of half a
     /// level, and would otherwise win the gate over the walker itself.
     pub min_contrast_fraction: f64,
+    /// A refined walker whose body-frame shape correlates with the run's
+    /// template (`template`: learned from the confident frames) at under
+    /// this fraction of the confident frames' median score does not look
+    /// like the walker: doubtful. 0 turns the check off.
+    pub min_template_score: f64,
 }
 
 impl Default for DetectionParams {
@@ -89,6 +94,7 @@ impl Default for DetectionParams {
             min_length_fraction: 0.8,
             max_speed_m_s: 0.3,
             min_contrast_fraction: 0.3,
+            min_template_score: 0.75,
         }
     }
 }
@@ -170,6 +176,12 @@ impl DetectionParams {
             return Err(ReconstructError::InvalidParameter {
                 name: "detection.min_length_fraction",
                 message: format!("must be between 0 and 1, is {}", self.min_length_fraction),
+            });
+        }
+        if !(self.min_template_score.is_finite() && (0.0..1.0).contains(&self.min_template_score)) {
+            return Err(ReconstructError::InvalidParameter {
+                name: "detection.min_template_score",
+                message: format!("must be at least 0 and under 1, is {}", self.min_template_score),
             });
         }
         if let Some([u, v]) = self.start_pixel {

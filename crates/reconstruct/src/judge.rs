@@ -19,15 +19,21 @@
 //! **Fading.** A walker does not vanish into a floor of its own grey in one
 //! frame: in the frames before a stretch seen only in part, and after it,
 //! the visible part already pulls the centroid off the body while the size
-//! is still within bounds. So the detected frames within
-//! `PART_MARGIN_S` of a frame seen only in part are doubtful too.
+//! is still within bounds. So the detected frames within `PART_MARGIN_S` of
+//! a frame seen only in part, themselves measured under
+//! `FADING_LENGTH_FRACTION` of the usual length or `FADING_AREA_FRACTION`
+//! of the usual area, are doubtful too.
 //!
-//! **Faint motion.** A frame placed by a motion candidate barely above the
-//! differences' noise (`confidence` under `MIN_UNREFINED_CONFIDENCE`) that
-//! the refinement could not confirm (no compact region of the walker's
-//! polarity around it) rests on a few noisy pixels: doubtful.
+//! **Faintly seen.** A frame placed by a motion candidate barely above the
+//! differences' noise, or by a blob of the walker's polarity barely above
+//! the contrast asked of it (`confidence` under `MIN_UNREFINED_CONFIDENCE`),
+//! that the refinement could not confirm (no compact region of the
+//! walker's polarity against the aligned floor around it) rests on a few
+//! noisy pixels or a spot of floor: doubtful.
 
 use geometry::Vec2;
+
+use crate::template::{learn, Shape};
 
 use crate::pipeline::{FrameResult, WalkerFlag};
 use crate::reason::Reason;
@@ -48,6 +54,8 @@ pub(crate) struct Sizes {
     pub refined_px: Option<f64>,
     /// The refined walker's length along its axis, pixels.
     pub refined_length_px: Option<f64>,
+    /// The refined walker's body-frame shape (`template`).
+    pub refined_shape: Option<Shape>,
 }
 
 impl Sizes {
@@ -170,12 +178,74 @@ fn size_doubts(
     doubts
 }
 
+/// Fewer confident shapes than this, and no template is learned.
+const MIN_TEMPLATE_SHAPES: usize = 30;
+
+/// Flags the detected, refined frames whose shape scores under
+/// `min_score` of the confident frames' median against the run's template
+/// (`template`'s doc). Run after the other judgements, so that the
+/// template is learned from the frames they left confident.
+pub(crate) fn judge_template(results: &mut [FrameResult], sizes: &[Option<Sizes>], min_score: f64) {
+    if min_score <= 0.0 {
+        return;
+    }
+    let shape = |k: usize| sizes[k].and_then(|s| s.refined_shape);
+    let confident: Vec<usize> = (0..results.len())
+        .filter(|&k| results[k].judged.flag == WalkerFlag::Detected && shape(k).is_some())
+        .collect();
+    if confident.len() < MIN_TEMPLATE_SHAPES {
+        return;
+    }
+    let shapes: Vec<Shape> = confident.iter().filter_map(|&k| shape(k)).collect();
+    let Some(template) = learn(&shapes) else { return };
+    let mut scores: Vec<f64> = shapes.iter().map(|s| s.score(&template)).collect();
+    let mid = scores.len() / 2;
+    scores.select_nth_unstable_by(mid, f64::total_cmp);
+    let floor = min_score * scores[mid];
+    for k in confident {
+        if shape(k).is_some_and(|s| s.score(&template) < floor) {
+            results[k].judged.flag = WalkerFlag::Doubtful;
+            results[k].judged.reason = Some(Reason::UnlikeTemplate);
+        }
+    }
+}
+
 /// Seconds on each side of a frame seen only in part whose detections are
 /// doubtful too (3 frames at 30 fps).
 const PART_MARGIN_S: f64 = 0.1;
 
-/// Motion confidence (strength over the noise level, 0 to 1) under which an
-/// unrefined motion detection is doubtful.
+/// Beside a stretch seen only in part, a walker measured under these
+/// fractions of its usual length or area is fading with it.
+const FADING_LENGTH_FRACTION: f64 = 0.9;
+const FADING_AREA_FRACTION: f64 = 0.8;
+
+/// Each detected frame's `measure` over the windowed median of the same
+/// measure over the detected frames (`None` where it has none, or too few
+/// frames do).
+fn usual_ratios(
+    detected: &[bool],
+    sizes: &[Option<Sizes>],
+    measure: impl Fn(&Sizes) -> Option<f64>,
+) -> Vec<Option<f64>> {
+    let (frames, values): (Vec<usize>, Vec<f64>) = sizes
+        .iter()
+        .enumerate()
+        .filter(|(k, _)| detected[*k])
+        .filter_map(|(k, s)| s.as_ref().and_then(&measure).map(|v| (k, v)))
+        .unzip();
+    let mut ratios = vec![None; sizes.len()];
+    if frames.len() < MIN_SIZES {
+        return ratios;
+    }
+    let mut window = Vec::with_capacity(2 * SIZE_WINDOW + 1);
+    for (i, &k) in frames.iter().enumerate() {
+        ratios[k] = Some(values[i] / windowed_median(&values, i, &mut window));
+    }
+    ratios
+}
+
+/// Confidence (a motion's strength over the noise, or a blob's contrast over
+/// the least asked, 0 to 1) under which an unrefined detection is doubtful.
 const MIN_UNREFINED_CONFIDENCE: f64 = 0.5;
 
 /// Flags the detected frames beside a stretch seen only in part, and those
@@ -189,6 +259,16 @@ pub(crate) fn judge_fading(results: &mut [FrameResult], sizes: &[Option<Sizes>])
         )
     };
     let part_times: Vec<f64> = results.iter().filter(|r| in_part(r)).map(|r| r.time_s).collect();
+    let detected: Vec<bool> = results
+        .iter()
+        .map(|r| r.judged.flag == WalkerFlag::Detected)
+        .collect();
+    let lengths = usual_ratios(&detected, sizes, |s| s.refined_length_px);
+    let areas = usual_ratios(&detected, sizes, |s| s.refined_px);
+    let fading = |k: usize| {
+        lengths[k].is_some_and(|q| q < FADING_LENGTH_FRACTION)
+            || areas[k].is_some_and(|q| q < FADING_AREA_FRACTION)
+    };
     for (k, r) in results.iter_mut().enumerate() {
         if r.judged.flag != WalkerFlag::Detected {
             continue;
@@ -197,8 +277,9 @@ pub(crate) fn judge_fading(results: &mut [FrameResult], sizes: &[Option<Sizes>])
         let after = part_times.partition_point(|&t| t < r.time_s);
         let beside = part_times[after.saturating_sub(1)..(after + 1).min(part_times.len())]
             .iter()
-            .any(|t| (t - r.time_s).abs() <= PART_MARGIN_S + 1e-9);
-        let faint = sizes[k].is_some_and(|s| s.found.0 == SizeKind::Motion && s.refined_px.is_none())
+            .any(|t| (t - r.time_s).abs() <= PART_MARGIN_S + 1e-9)
+            && fading(k);
+        let faint = sizes[k].is_some_and(|s| s.refined_px.is_none())
             && r.judged.confidence < MIN_UNREFINED_CONFIDENCE;
         let reason = if beside {
             Reason::BesideSeenInPart
@@ -268,12 +349,60 @@ mod tests {
         }
     }
 
+    /// A shape: a bar along the axis (`along`) or across it, one cell of
+    /// it brighter by `bump`.
+    fn bar(along: bool, bump: usize) -> Option<Shape> {
+        use crate::template::SIDE;
+        let mut cells = [0.0f32; SIDE * SIDE];
+        for (k, cell) in cells.iter_mut().enumerate() {
+            let (i, j) = (k % SIDE, k / SIDE);
+            let (a, c) = if along { (i, j) } else { (j, i) };
+            if (2..10).contains(&a) && (5..7).contains(&c) {
+                *cell = if k == bump { 0.7 } else { 1.0 };
+            }
+        }
+        Some(Shape(cells))
+    }
+
+    #[test]
+    fn a_refined_walker_that_does_not_look_like_the_runs_is_doubted() {
+        let mut results: Vec<FrameResult> = (0..60).map(|k| detected_frame(k, 0.9)).collect();
+        let mut sizes: Vec<Option<Sizes>> = (0..60)
+            .map(|k| {
+                refined(150.0).map(|s| Sizes {
+                    refined_shape: bar(true, 60 + k % 8),
+                    ..s
+                })
+            })
+            .collect();
+        sizes[33] = sizes[33].map(|s| Sizes {
+            refined_shape: bar(false, 0),
+            ..s
+        });
+        // Not refined: no shape, not judged by it.
+        sizes[40] = sizes[40].map(|s| Sizes {
+            refined_shape: None,
+            ..s
+        });
+        judge_template(&mut results, &sizes, 0.75);
+        let doubted: Vec<usize> = (0..60)
+            .filter(|&k| results[k].judged.flag == WalkerFlag::Doubtful)
+            .collect();
+        assert_eq!(doubted, vec![33]);
+        assert_eq!(results[33].judged.reason, Some(Reason::UnlikeTemplate));
+        // Off, or too few confident frames to learn from: nothing judged.
+        let mut again: Vec<FrameResult> = (0..60).map(|k| detected_frame(k, 0.9)).collect();
+        judge_template(&mut again, &sizes, 0.0);
+        judge_template(&mut again[..20], &sizes[..20], 0.75);
+        assert!(again.iter().all(|r| r.judged.flag == WalkerFlag::Detected));
+    }
+
     #[test]
     fn frames_beside_a_walker_seen_in_part_and_faint_unrefined_motions_are_doubted() {
         let mut results: Vec<FrameResult> = (0..40).map(|k| detected_frame(k, 0.9)).collect();
-        for k in 20..=22 {
-            results[k].judged.flag = WalkerFlag::Doubtful;
-            results[k].judged.reason = Some(Reason::SmallerThanUsual);
+        for r in &mut results[20..=22] {
+            r.judged.flag = WalkerFlag::Doubtful;
+            r.judged.reason = Some(Reason::SmallerThanUsual);
         }
         // Doubtful for another reason: no fading around it.
         results[8].judged.flag = WalkerFlag::Doubtful;
@@ -283,10 +412,27 @@ mod tests {
             found: (SizeKind::Motion, 150.0),
             refined_px: None,
             refined_length_px: None,
+            refined_shape: None,
         });
-        // Faint and unrefined; faint but refined; unrefined but strong.
+        // Beside the stretch, fading (shorter, or smaller) or not (25).
+        for k in [17, 18, 19, 23, 24] {
+            let (area, length) = if k == 18 { (100.0, 20.0) } else { (150.0, 17.0) };
+            sizes[k] = refined(area).map(|s| Sizes {
+                refined_length_px: Some(length),
+                ..s
+            });
+        }
+        // Faint and unrefined (a motion, a blob); faint but refined;
+        // unrefined but strong.
         results[30].judged.confidence = 0.3;
         sizes[30] = unrefined;
+        results[36].judged.confidence = 0.05;
+        sizes[36] = Some(Sizes {
+            found: (SizeKind::Appearance, 150.0),
+            refined_px: None,
+            refined_length_px: None,
+            refined_shape: None,
+        });
         results[32].judged.confidence = 0.3;
         results[34].judged.confidence = 0.8;
         sizes[34] = unrefined;
@@ -306,8 +452,8 @@ mod tests {
                 (19, beside),
                 (23, beside),
                 (24, beside),
-                (25, beside),
                 (30, Reason::WeaklySeen),
+                (36, Reason::WeaklySeen),
             ]
         );
         assert_eq!(results[8].judged.reason, Some(Reason::TooFast));
@@ -319,6 +465,7 @@ mod tests {
             found: (SizeKind::Motion, 100.0),
             refined_px: Some(area),
             refined_length_px: Some(20.0),
+            refined_shape: None,
         })
     }
 
@@ -337,6 +484,7 @@ mod tests {
             found: (SizeKind::Motion, 30.0),
             refined_px: None,
             refined_length_px: None,
+            refined_shape: None,
         });
         let mut detected = vec![true; 200];
         // A doubtful frame is neither judged nor part of the usual size.

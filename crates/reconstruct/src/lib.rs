@@ -12,8 +12,9 @@
 //!   against the aligned floor) and `locate` (acquisition, following,
 //!   re-seeding): the walker in every frame; `refine` and `refine_pass`: its
 //!   measurement against the floor seen in neighbouring frames; `judge`:
-//!   doubtful frames flagged from the whole run, never filled in; `flood`:
-//!   their region growing.
+//!   doubtful frames flagged from the whole run, never filled in, with
+//!   `template` (the walker's look learned from the run); `flood`: their
+//!   region growing.
 //! - `corrections`: a person's corrections, which re-seed the walker.
 //! - `pipeline`: the passes (parallel over segments of frames), composition
 //!   on the ground with the first position as origin (`docs/reconstruction.md`).
@@ -43,6 +44,7 @@ pub mod refine;
 mod refine_pass;
 pub mod rerun;
 pub mod restore;
+pub mod template;
 pub mod wheel_odometry;
 
 pub use camera_track::CameraTrack;

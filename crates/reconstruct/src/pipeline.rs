@@ -29,7 +29,7 @@ use crate::detect::DetectionParams;
 pub use crate::frame_result::{FrameResult, Judgement, Measurement, Truth, WalkerFlag};
 use crate::frames::FrameStore;
 use crate::fusion::{fuse, FusedPose, FusionParams, VisualStep};
-use crate::judge::{judge_fading, judge_size, judge_speed, SizeKind, Sizes};
+use crate::judge::{judge_fading, judge_size, judge_speed, judge_template, SizeKind, Sizes};
 use crate::locate::{locate, Anchor, Evidence, LocateInput, Located};
 use crate::metrics::{camera_errors, path_length, walker_errors, CameraErrors, WalkerErrors};
 use crate::motion::{self, LevelImage, Polarity};
@@ -562,6 +562,7 @@ pub fn reconstruct_with(
                     found: (kind, a),
                     refined_px: None,
                     refined_length_px: None,
+                    refined_shape: None,
                 })
             })
         })
@@ -587,6 +588,7 @@ pub fn reconstruct_with(
             if let Some(sizes) = &mut sizes[k] {
                 sizes.refined_px = Some(refined.area_px);
                 sizes.refined_length_px = Some(refined.length_px);
+                sizes.refined_shape = refined.shape;
             }
         }
         compose(&mut results, params.camera, &camera_model);
@@ -599,6 +601,7 @@ pub fn reconstruct_with(
         params.detection.min_length_fraction,
     );
     judge_fading(&mut results, &sizes);
+    judge_template(&mut results, &sizes, params.detection.min_template_score);
     judge_speed(&mut results, params.detection.max_speed_m_s);
     orient(&mut results, params.camera);
     add_truth(&mut results, measured);

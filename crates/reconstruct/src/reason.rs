@@ -34,8 +34,11 @@ pub enum Reason {
     /// Next to frames where the walker was seen only in part: it fades
     /// into and out of a floor of its own grey over a few frames.
     BesideSeenInPart,
-    /// Found by a faint motion alone, which the refinement could not confirm.
+    /// Seen only faintly (a weak motion or blob), and the refinement could
+    /// not confirm it against the floor.
     WeaklySeen,
+    /// What was measured does not look like the walker the run learned.
+    UnlikeTemplate,
     /// A reason read from a file that this version does not name (written
     /// by a person or another version), kept as it was (each distinct text
     /// stored once for the process, at most `MAX_OTHER` of them).
@@ -44,7 +47,7 @@ pub enum Reason {
 
 /// Every reason the pipeline gives (all but `Other`): what a file's text is
 /// looked up in. A new reason goes here too.
-const NAMED: [Reason; 12] = [
+const NAMED: [Reason; 13] = [
     Reason::NoWalkerFound,
     Reason::Reacquired,
     Reason::SizeMismatch,
@@ -57,6 +60,7 @@ const NAMED: [Reason; 12] = [
     Reason::TooFast,
     Reason::BesideSeenInPart,
     Reason::WeaklySeen,
+    Reason::UnlikeTemplate,
 ];
 
 impl Reason {
@@ -74,7 +78,8 @@ impl Reason {
             Reason::LargerThanWalker => "larger than the walker: something else moved with it",
             Reason::TooFast => "jumped faster than a walker moves",
             Reason::BesideSeenInPart => "next to frames where it was seen only in part",
-            Reason::WeaklySeen => "seen by a faint motion only, not confirmed by its shape",
+            Reason::WeaklySeen => "seen only faintly, not confirmed against the floor",
+            Reason::UnlikeTemplate => "does not look like the walker the run learned",
             Reason::Other(text) => text,
         }
     }

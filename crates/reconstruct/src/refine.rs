@@ -48,6 +48,7 @@ use vision::{pose_to_pixel_motion, Moments};
 
 use crate::flood;
 use crate::motion::Polarity;
+use crate::template::{CoverageMap, Shape};
 
 /// How the walker's pixel is refined against the aligned background of neighbouring frames.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -82,6 +83,11 @@ pub struct RefineParams {
     /// than the body. 0: every covered pixel by its coverage (the
     /// silhouette's centroid).
     pub core_coverage: f64,
+    /// The walker's usual length, pixels, for the body-frame shape of what
+    /// was measured (`template`); 0: no shape. Set by the pass from the
+    /// run's size model, not a setting.
+    #[serde(skip)]
+    pub shape_length_px: f64,
 }
 
 impl Default for RefineParams {
@@ -96,6 +102,7 @@ impl Default for RefineParams {
             peak_fraction: 0.2,
             max_shift_px: 3.0,
             core_coverage: 0.25,
+            shape_length_px: 0.0,
         }
     }
 }
@@ -122,6 +129,9 @@ pub struct Refined {
     /// part is shorter than usual even where the part seen has most of its
     /// area.
     pub length_px: f64,
+    /// What was measured, in the walker's body frame (`template`), where
+    /// `RefineParams::shape_length_px` asked for it.
+    pub shape: Option<Shape>,
 }
 
 /// Reusable buffers for one thread.
@@ -378,6 +388,19 @@ impl Refiner {
         }
         let (position_px, covariance) = moments.centroid().zip(moments.covariance())?;
         let length_px = covariance.bar_length_px();
+        let shape = (params.shape_length_px > 0.0).then(|| {
+            let map = CoverageMap {
+                values: &self.coverage,
+                side,
+                origin: (u0, v0),
+            };
+            Shape::sample(
+                &map,
+                position_px,
+                covariance.orientation_rad(),
+                params.shape_length_px,
+            )
+        });
         (nearest_sq.sqrt() <= params.max_shift_px).then_some(Refined {
             position_px,
             area_px: area,
@@ -386,6 +409,7 @@ impl Refiner {
             strong_px,
             peak,
             length_px,
+            shape,
         })
     }
 }

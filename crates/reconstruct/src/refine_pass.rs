@@ -207,6 +207,7 @@ impl Pass<'_> {
                 .roi_half_px
                 .max((1.4 * self.length_px).ceil() as u32),
             max_shift_px: params.refine.max_shift_px.max(0.2 * self.length_px),
+            shape_length_px: self.length_px,
             ..params.refine
         };
         let clearance_m = params.refine.clearance_body_lengths * body_length_m;
