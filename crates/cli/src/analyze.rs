@@ -70,9 +70,10 @@ pub struct Args {
     /// Replace the files of an output folder that is not empty.
     #[arg(long)]
     pub overwrite: bool,
-    /// No progress bar (`--separate`'s, over the files).
-    #[arg(long, short = 'q')]
-    pub quiet: bool,
+    /// --json (analysis.json; with --separate one object per file, runs.csv's
+    /// columns), --quiet.
+    #[command(flatten)]
+    pub summary: crate::output::Summary,
 }
 
 /// `--gamma-method`'s values.
@@ -220,6 +221,14 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             };
             write_analysis(dir, trajs, &params, runs, out)
         });
+        if let Ok(analysed) = &written {
+            for line in &analysed.lines {
+                args.summary.say(line);
+            }
+            if args.summary.json {
+                crate::output::print_stdout(&format!("{}\n", analysed.json))?;
+            }
+        }
         if let Err(e) = written {
             let names: Vec<&str> = trajs.iter().map(|t| t.name.as_str()).collect();
             eprintln!(
@@ -325,12 +334,12 @@ fn separate(args: &Args, files: &[PathBuf], params: &AnalysisParams, bins: u64) 
     let batch_args = crate::batch::BatchArgs {
         out: &args.out,
         jobs,
-        quiet: args.quiet,
+        quiet: args.summary.quiet,
         overwrite: args.overwrite,
-        json: false,
+        json: args.summary.json,
         what: "analysing",
     };
-    crate::batch::run(&batch_args, &runs, &|run, _say| {
+    crate::batch::run(&batch_args, &runs, &|run, voice| {
         let trajs = read(&run.input, args.pixels_per_m).and_then(|t| check_samples(t, args.dt))?;
         check_memory(&trajs, args.dt, bins as f64)?;
         let out = Written {
@@ -339,7 +348,10 @@ fn separate(args: &Args, files: &[PathBuf], params: &AnalysisParams, bins: u64) 
             subfolder: true,
         };
         let setups: Vec<serde_json::Value> = run_of(&run.input).into_iter().collect();
-        write_analysis(&run.out, &trajs, params, &setups, out)
+        for line in write_analysis(&run.out, &trajs, params, &setups, out)?.lines {
+            (voice.say)(&line);
+        }
+        Ok(())
     })
 }
 
@@ -371,13 +383,20 @@ struct WithRuns<'a, T> {
     runs: &'a [serde_json::Value],
 }
 
+/// What `write_analysis` wrote: analysis.json's text, and the summary's
+/// lines for a person.
+struct Analysed {
+    json: String,
+    lines: Vec<String>,
+}
+
 fn write_analysis(
     dir: &Path,
     trajs: &[Trajectory],
     params: &AnalysisParams,
     runs: &[serde_json::Value],
     out: Written,
-) -> anyhow::Result<()> {
+) -> anyhow::Result<Analysed> {
     let Written {
         plots,
         overwrite,
@@ -404,7 +423,7 @@ fn write_analysis(
     if let Some(note) = &report.gamma_fit.note {
         eprintln!("walkertrack: {}: gamma: {note}", json_path.display());
     }
-    println!(
+    let mut lines = vec![format!(
         "{}: gamma = {:.3} ± {:.3} (95 % CI {:.3} to {:.3}, {}; {}), {} trajectories, path {:.3} m, {} turns",
         json_path.display(),
         report.gamma,
@@ -416,9 +435,9 @@ fn write_analysis(
         trajs.len(),
         report.path_length_m,
         report.turn_angles.n
-    );
+    )];
     if let Some(g) = &report.gamma_moving {
-        println!(
+        lines.push(format!(
             "{}: gamma while moving = {:.3} ± {:.3} (95 % CI {:.3} to {:.3}, {}; {}), {:.0} % of the time moving",
             json_path.display(),
             g.gamma,
@@ -428,7 +447,7 @@ fn write_analysis(
             g.method.label(),
             g.regime.label(),
             100.0 * report.pauses.fraction_moving
-        );
+        ));
     }
-    Ok(())
+    Ok(Analysed { json, lines })
 }

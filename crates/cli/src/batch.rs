@@ -30,8 +30,17 @@ pub struct BatchArgs<'a> {
     pub what: &'static str,
 }
 
-/// A run's work: its files into `run.out`, its notes to `say`.
-pub type Work<'a> = dyn Fn(&batch::Run, &(dyn Fn(&str) + Sync)) -> anyhow::Result<()> + Sync + 'a;
+/// Where a run's words go: its summary (`say`, nothing with `--quiet`)
+/// and its warnings (`note`, always).
+pub struct Voice<'a> {
+    /// A line of the run's summary.
+    pub say: &'a (dyn Fn(&str) + Sync),
+    /// A warning about the run (a cut-off input, frames skipped).
+    pub note: &'a (dyn Fn(&str) + Sync),
+}
+
+/// A run's work: its files into `run.out`, its words to the voice.
+pub type Work<'a> = dyn Fn(&batch::Run, &Voice) -> anyhow::Result<()> + Sync + 'a;
 
 /// Runs `runs` (`args.jobs` at a time), each failure said and the others
 /// done, then writes `runs.csv`; fails at the end if any run failed.
@@ -54,8 +63,17 @@ pub fn run(args: &BatchArgs, runs: &[batch::Run], work: &Work) -> anyhow::Result
         runs,
         args.jobs,
         |run| {
-            let say = |text: &str| bars.note(&format!("walkertrack: {}: {text}", run.name));
-            work(run, &say).map_err(|e| error_message(&e))
+            let note = |text: &str| bars.note(&format!("walkertrack: {}: {text}", run.name));
+            let say = |text: &str| {
+                if !args.quiet {
+                    note(text);
+                }
+            };
+            let voice = Voice {
+                say: &say,
+                note: &note,
+            };
+            work(run, &voice).map_err(|e| error_message(&e))
         },
         |outcome| {
             if let Some(e) = &outcome.error {
@@ -77,13 +95,15 @@ pub fn run(args: &BatchArgs, runs: &[batch::Run], work: &Work) -> anyhow::Result
         .filter(|o| o.error.is_some())
         .map(|o| o.run.input.display().to_string())
         .collect();
-    eprintln!(
-        "walkertrack: {} of {} runs done, each in {}/NAME; one row each in {}",
-        outcomes.len() - failed.len(),
-        outcomes.len(),
-        args.out.display(),
-        path.display()
-    );
+    if !args.quiet {
+        eprintln!(
+            "walkertrack: {} of {} runs done, each in {}/NAME; one row each in {}",
+            outcomes.len() - failed.len(),
+            outcomes.len(),
+            args.out.display(),
+            path.display()
+        );
+    }
     if !failed.is_empty() {
         bail!(
             "{} of {} runs failed (the others are done): {}",
@@ -148,6 +168,10 @@ pub struct Args {
     /// Replace existing runs' files, scripts and runs.csv.
     #[arg(long)]
     overwrite: bool,
+    /// --json (--slurm: batch.json, the runs and their arrays; --gather: one
+    /// object per run, runs.csv's columns), --quiet.
+    #[command(flatten)]
+    summary: crate::output::Summary,
     /// Arguments for each `walkertrack reconstruct` after `--` (e.g.
     /// `-- --m-per-px 0.0006 --fps 30`), checked here before anything is
     /// written.
@@ -169,12 +193,15 @@ pub fn run_command(args: &Args) -> anyhow::Result<()> {
         let outcomes = batch::slurm::gather(dir)?;
         let path = batch::write_runs_csv(dir, &outcomes, true)?;
         let failed = outcomes.iter().filter(|o| o.error.is_some()).count();
-        eprintln!(
-            "walkertrack: {} of {} runs done; one row each in {}",
+        args.summary.say(&format!(
+            "{} of {} runs done; one row each in {}",
             outcomes.len() - failed,
             outcomes.len(),
             path.display()
-        );
+        ));
+        if args.summary.json {
+            print_rows(&outcomes, dir)?;
+        }
         if failed > 0 {
             bail!("{failed} of {} runs failed (their rows say why)", outcomes.len());
         }
@@ -222,18 +249,18 @@ pub fn run_command(args: &Args) -> anyhow::Result<()> {
     // logs/ and failed/ are empty until the tasks run, and needed then.
     new_folders.keep();
     for (k, class) in manifest.classes.iter().enumerate() {
-        eprintln!(
-            "walkertrack: reconstruct-{k}.sbatch: {} runs, {} GiB and {} s each, {} CPUs",
+        args.summary.say(&format!(
+            "reconstruct-{k}.sbatch: {} runs, {} GiB and {} s each, {} CPUs",
             class.runs.len(),
             class.memory_gib,
             class.time_s,
             args.cpus_per_task
-        );
+        ));
     }
-    eprintln!(
-        "walkertrack: {} runs; submit with {}",
+    args.summary.say(&format!(
+        "{} runs; submit with {}",
         runs.len(),
         scripts.join(batch::slurm::SUBMIT).display()
-    );
-    Ok(())
+    ));
+    args.summary.json(&manifest)
 }

@@ -21,6 +21,8 @@ use geometry::{CameraModel, Vec2};
 use hal::{Frame, FrameSource};
 use vision::VisualOdometryParams;
 
+use crate::output::Summary;
+
 #[derive(clap::Args)]
 pub struct Args {
     #[command(subcommand)]
@@ -46,6 +48,9 @@ enum What {
         /// Encoder ticks per wheel revolution.
         #[arg(long, default_value_t = 360)]
         ticks_per_rev: u32,
+        /// --json (the value and its uncertainty), --quiet.
+        #[command(flatten)]
+        summary: Summary,
     },
     /// Wheel separation: turn in place a counted number of turns.
     Separation {
@@ -67,6 +72,9 @@ enum What {
         /// Encoder ticks per wheel revolution.
         #[arg(long, default_value_t = 360)]
         ticks_per_rev: u32,
+        /// --json (the value and its uncertainty), --quiet.
+        #[command(flatten)]
+        summary: Summary,
     },
     /// UMBmark: return errors (measured minus odometry, start frame: x along
     /// the first leg, y to its left, metres) of square runs each way.
@@ -83,6 +91,9 @@ enum What {
         /// A counter-clockwise run's return error `X,Y`; repeat for each run.
         #[arg(long = "ccw", value_name = "X,Y", value_parser = parse_point, allow_hyphen_values = true)]
         counter_clockwise: Vec<Vec2>,
+        /// --json (the errors and corrections), --quiet.
+        #[command(flatten)]
+        summary: Summary,
     },
     /// Metres per pixel from an image (PNG or JPEG, as the camera gives it):
     /// a checkerboard (`--square`), or two pixels a known distance apart
@@ -111,6 +122,9 @@ enum What {
         /// Standard deviation of each ruler click, pixels.
         #[arg(long, default_value_t = 0.5)]
         click_sigma: f64,
+        /// --json (the scale and its uncertainty), --quiet.
+        #[command(flatten)]
+        summary: Summary,
     },
     /// Camera offset w and yaw: frames (a folder of images in order) taken
     /// while turning in place, and a file of the robot heading at each
@@ -125,6 +139,9 @@ enum What {
         /// Metres per pixel of the frames (from `calibrate scale`).
         #[arg(long)]
         m_per_px: f64,
+        /// --json (the offset, the yaw and the fit), --quiet.
+        #[command(flatten)]
+        summary: Summary,
     },
 }
 
@@ -187,22 +204,50 @@ fn read_first_frame(dir: &Path) -> anyhow::Result<Frame> {
     Ok(frame)
 }
 
+/// What a calibration found: lines for a person, the `robot.toml` lines to
+/// paste (standard output, what was asked for) and the figures (`--json`).
+struct Found {
+    lines: Vec<String>,
+    toml: String,
+    figures: serde_json::Value,
+}
+
 pub fn run(args: &Args) -> anyhow::Result<()> {
-    match &args.what {
+    let (found, summary) = calibrate(&args.what)?;
+    for line in &found.lines {
+        summary.say(line);
+    }
+    if summary.json {
+        let mut figures = found.figures;
+        figures["robot_toml"] = serde_json::Value::String(found.toml);
+        crate::output::print_json(&figures)
+    } else {
+        crate::output::print_stdout(&found.toml)
+    }
+}
+
+fn calibrate(what: &What) -> anyhow::Result<(Found, &Summary)> {
+    use serde_json::json;
+    Ok(match what {
         What::Radius {
             distance,
             distance_sigma,
             ticks_right,
             ticks_left,
             ticks_per_rev,
+            summary,
         } => {
             let ticks = WheelTicks {
                 right: *ticks_right,
                 left: *ticks_left,
             };
             let r = wheel_radius(*distance, *distance_sigma, ticks, *ticks_per_rev)?;
-            println!("wheel radius {:.5} m ± {:.5} m", r.value_m, r.sigma_m());
-            println!("[calibration]\nwheel_radius_m = {:.5}", r.value_m);
+            let found = Found {
+                lines: vec![format!("wheel radius {:.5} m ± {:.5} m", r.value_m, r.sigma_m())],
+                toml: format!("[calibration]\nwheel_radius_m = {:.5}\n", r.value_m),
+                figures: json!({"wheel_radius_m": r.value_m, "sigma_m": r.sigma_m()}),
+            };
+            (found, summary)
         }
         What::Separation {
             radius,
@@ -211,6 +256,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             ticks_right,
             ticks_left,
             ticks_per_rev,
+            summary,
         } => {
             let radius = LengthEstimate {
                 value_m: *radius,
@@ -221,18 +267,23 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
                 left: *ticks_left,
             };
             let b = wheel_separation(radius, *turns, *turns_sigma, ticks, *ticks_per_rev)?;
-            println!(
-                "wheel separation {:.4} m ± {:.4} m (the radius's own uncertainty not included)",
-                b.value_m,
-                b.sigma_m()
-            );
-            println!("[calibration]\nwheel_separation_m = {:.4}", b.value_m);
+            let found = Found {
+                lines: vec![format!(
+                    "wheel separation {:.4} m ± {:.4} m (the radius's own uncertainty not included)",
+                    b.value_m,
+                    b.sigma_m()
+                )],
+                toml: format!("[calibration]\nwheel_separation_m = {:.4}\n", b.value_m),
+                figures: json!({"wheel_separation_m": b.value_m, "sigma_m": b.sigma_m()}),
+            };
+            (found, summary)
         }
         What::Umbmark {
             side,
             separation,
             clockwise,
             counter_clockwise,
+            summary,
         } => {
             let r = umbmark(
                 &UmbmarkParams { side_m: *side },
@@ -240,22 +291,40 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
                 clockwise,
                 counter_clockwise,
             )?;
-            println!(
-                "E_max,syst {:.3} m (scatter cw {:.3} m, ccw {:.3} m); alpha {:.3}°, beta {:.3}°",
-                r.max_systematic_error_m,
-                r.cw_spread_m,
-                r.ccw_spread_m,
-                r.alpha_rad.to_degrees(),
-                r.beta_rad.to_degrees()
-            );
-            println!(
-                "E_d = D_R/D_L = {:.5}: scale the right wheel's radius by {:.5}, the left's by {:.5}",
-                r.diameter_ratio, r.right_correction, r.left_correction
-            );
-            println!(
-                "E_b = {:.5}\n[calibration]\nwheel_separation_m = {:.4}",
-                r.wheelbase_factor, r.corrected_separation_m
-            );
+            let found = Found {
+                lines: vec![
+                    format!(
+                        "E_max,syst {:.3} m (scatter cw {:.3} m, ccw {:.3} m); alpha {:.3}°, beta {:.3}°",
+                        r.max_systematic_error_m,
+                        r.cw_spread_m,
+                        r.ccw_spread_m,
+                        r.alpha_rad.to_degrees(),
+                        r.beta_rad.to_degrees()
+                    ),
+                    format!(
+                        "E_d = D_R/D_L = {:.5}: scale the right wheel's radius by {:.5}, the left's by {:.5}",
+                        r.diameter_ratio, r.right_correction, r.left_correction
+                    ),
+                    format!("E_b = {:.5}", r.wheelbase_factor),
+                ],
+                toml: format!(
+                    "[calibration]\nwheel_separation_m = {:.4}\n",
+                    r.corrected_separation_m
+                ),
+                figures: json!({
+                    "max_systematic_error_m": r.max_systematic_error_m,
+                    "cw_spread_m": r.cw_spread_m,
+                    "ccw_spread_m": r.ccw_spread_m,
+                    "alpha_rad": r.alpha_rad,
+                    "beta_rad": r.beta_rad,
+                    "diameter_ratio": r.diameter_ratio,
+                    "right_correction": r.right_correction,
+                    "left_correction": r.left_correction,
+                    "wheelbase_factor": r.wheelbase_factor,
+                    "corrected_separation_m": r.corrected_separation_m,
+                }),
+            };
+            (found, summary)
         }
         What::Scale {
             image,
@@ -265,40 +334,62 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             distance,
             click_sigma,
             pattern,
-        } => match (ruler, square) {
-            (Some((a, b)), _) => {
-                let distance = distance.context("--ruler needs --distance (metres)")?;
-                let s = ruler_scale(*a, *b, distance, *click_sigma)?;
-                println!("{:.4e} m/px ± {:.1e}", s.m_per_px, s.m_per_px_sigma);
-                println!("[calibration]\nm_per_px = {:.6e}", s.m_per_px);
-            }
-            (None, Some(square_m)) => {
-                let path = image.as_deref().context("--square needs --image")?;
-                let frame = read_image(path)?;
-                let params = CheckerboardParams {
-                    square_m: *square_m,
-                    blur_sigma_px: *blur,
-                    pattern: *pattern,
-                    ..CheckerboardParams::default()
-                };
-                let fit = find_checkerboard(&frame.pixels, frame.width_px, frame.height_px, &params)
-                    .with_context(|| path.display().to_string())?;
-                println!(
-                    "{} corners, {:.3} px per square, board turned {:.2}°, residual {:.3} px",
-                    fit.corners.len(),
-                    fit.px_per_square,
-                    fit.rotation_rad.to_degrees(),
-                    fit.rms_residual_px
-                );
-                println!("{:.5e} m/px ± {:.1e}", fit.m_per_px, fit.m_per_px_sigma);
-                println!("[calibration]\nm_per_px = {:.6e}", fit.m_per_px);
-            }
-            (None, None) => bail!("give --square with --image (a checkerboard) or --ruler with --distance"),
-        },
+            summary,
+        } => {
+            let found = match (ruler, square) {
+                (Some((a, b)), _) => {
+                    let distance = distance.context("--ruler needs --distance (metres)")?;
+                    let s = ruler_scale(*a, *b, distance, *click_sigma)?;
+                    Found {
+                        lines: vec![format!("{:.4e} m/px ± {:.1e}", s.m_per_px, s.m_per_px_sigma)],
+                        toml: format!("[calibration]\nm_per_px = {:.6e}\n", s.m_per_px),
+                        figures: json!({"m_per_px": s.m_per_px, "m_per_px_sigma": s.m_per_px_sigma}),
+                    }
+                }
+                (None, Some(square_m)) => {
+                    let path = image.as_deref().context("--square needs --image")?;
+                    let frame = read_image(path)?;
+                    let params = CheckerboardParams {
+                        square_m: *square_m,
+                        blur_sigma_px: *blur,
+                        pattern: *pattern,
+                        ..CheckerboardParams::default()
+                    };
+                    let fit = find_checkerboard(&frame.pixels, frame.width_px, frame.height_px, &params)
+                        .with_context(|| path.display().to_string())?;
+                    Found {
+                        lines: vec![
+                            format!(
+                                "{} corners, {:.3} px per square, board turned {:.2}°, residual {:.3} px",
+                                fit.corners.len(),
+                                fit.px_per_square,
+                                fit.rotation_rad.to_degrees(),
+                                fit.rms_residual_px
+                            ),
+                            format!("{:.5e} m/px ± {:.1e}", fit.m_per_px, fit.m_per_px_sigma),
+                        ],
+                        toml: format!("[calibration]\nm_per_px = {:.6e}\n", fit.m_per_px),
+                        figures: json!({
+                            "m_per_px": fit.m_per_px,
+                            "m_per_px_sigma": fit.m_per_px_sigma,
+                            "corners": fit.corners.len(),
+                            "px_per_square": fit.px_per_square,
+                            "rotation_rad": fit.rotation_rad,
+                            "rms_residual_px": fit.rms_residual_px,
+                        }),
+                    }
+                }
+                (None, None) => {
+                    bail!("give --square with --image (a checkerboard) or --ruler with --distance")
+                }
+            };
+            (found, summary)
+        }
         What::Offset {
             frames,
             headings,
             m_per_px,
+            summary,
         } => {
             let text = std::fs::read_to_string(headings).with_context(|| headings.display().to_string())?;
             let headings: Vec<f64> = text
@@ -330,19 +421,28 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
                 &camera,
                 &VisualOdometryParams::default(),
             )?;
-            println!(
-                "w {:.4} m ± {:.4} m, yaw {:.2}°, residual {:.2} mm over {} frames",
-                e.offset_m,
-                e.offset_sigma_m,
-                e.yaw_rad.to_degrees(),
-                e.rms_residual_m * 1e3,
-                e.samples
-            );
-            println!(
-                "[calibration]\ncamera_offset_m = {:.4}\ncamera_yaw_rad = {:.4}",
-                e.offset_m, e.yaw_rad
-            );
+            let found = Found {
+                lines: vec![format!(
+                    "w {:.4} m ± {:.4} m, yaw {:.2}°, residual {:.2} mm over {} frames",
+                    e.offset_m,
+                    e.offset_sigma_m,
+                    e.yaw_rad.to_degrees(),
+                    e.rms_residual_m * 1e3,
+                    e.samples
+                )],
+                toml: format!(
+                    "[calibration]\ncamera_offset_m = {:.4}\ncamera_yaw_rad = {:.4}\n",
+                    e.offset_m, e.yaw_rad
+                ),
+                figures: json!({
+                    "camera_offset_m": e.offset_m,
+                    "offset_sigma_m": e.offset_sigma_m,
+                    "camera_yaw_rad": e.yaw_rad,
+                    "rms_residual_m": e.rms_residual_m,
+                    "samples": e.samples,
+                }),
+            };
+            (found, summary)
         }
-    }
-    Ok(())
+    })
 }

@@ -65,6 +65,9 @@ pub struct Args {
     /// Replace the files of an output folder that is not empty.
     #[arg(long)]
     pub overwrite: bool,
+    /// --json (comparison.json), --quiet.
+    #[command(flatten)]
+    pub summary: crate::output::Summary,
 }
 
 pub fn run(args: &Args) -> anyhow::Result<()> {
@@ -133,23 +136,23 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         plot::turn_histograms_overlaid(&args.out.join("turn_angles"), &overlay)?;
     }
     for g in &comparison.groups {
-        println!(
+        args.summary.say(&format!(
             "{}: {} runs, gamma {:.3} (95 % CI {:.3} to {:.3})",
             g.label,
             g.runs.len(),
             g.ensemble_gamma,
             g.ensemble_gamma_ci95[0],
             g.ensemble_gamma_ci95[1]
-        );
+        ));
     }
     for p in &comparison.pairs {
-        println!(
+        args.summary.say(&format!(
             "{} vs {}: gamma z p = {:.3}, turns Watson U2 p = {:.3}, speeds KS p = {:.3}",
             p.a, p.b, p.gamma_z.p_value, p.turn_watson_u2.p_value, p.speed_ks.p_value
-        );
+        ));
     }
-    println!("{}", json_path.display());
-    Ok(())
+    args.summary.say(&format!("wrote {}", json_path.display()));
+    args.summary.json(&comparison)
 }
 
 /// The groups of a runs table: each row's trajectory file (relative to the

@@ -27,9 +27,9 @@ pub struct Args {
     /// Replace the files of an existing, non-empty --out folder.
     #[arg(long)]
     overwrite: bool,
-    /// No progress bars.
-    #[arg(long, short = 'q')]
-    quiet: bool,
+    /// --json (demo.json's figures), --quiet.
+    #[command(flatten)]
+    summary: crate::output::Summary,
 }
 
 pub fn run(args: &Args) -> anyhow::Result<()> {
@@ -58,9 +58,9 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     )?;
     let _new_folders = crate::output::NewFolders::note(&args.out);
     let started = Instant::now();
-    let s = demo(&params, &args.out, &crate::progress::Bars::new(!args.quiet))?;
-    eprintln!(
-        "walkertrack: {:.0} s of the {} scenario: {} frames, {} lost; walker {:.2} m, error (RMS) RO {:.2} mm, MVO {:.2} mm, fused {:.2} mm; \
+    let s = demo(&params, &args.out, &args.summary.bars())?;
+    args.summary.say(&format!(
+        "{:.0} s of the {} scenario: {} frames, {} lost; walker {:.2} m, error (RMS) RO {:.2} mm, MVO {:.2} mm, fused {:.2} mm; \
          gamma {:.2} ± {:.2} ({}); {:.1} s",
         s.duration_s,
         s.scenario,
@@ -74,7 +74,8 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         s.gamma_stderr,
         s.regime,
         started.elapsed().as_secs_f64()
-    );
-    eprintln!("walkertrack: report: {}", args.out.join("report.html").display());
-    Ok(())
+    ));
+    args.summary
+        .say(&format!("report: {}", args.out.join("report.html").display()));
+    args.summary.json(&s)
 }

@@ -18,9 +18,10 @@ pub struct Args {
     /// Recordings (`recording.mcap`) to describe.
     #[arg(required = true, value_name = "FILE")]
     files: Vec<PathBuf>,
-    /// Print JSON (one object per file; an array for several files).
-    #[arg(long)]
-    json: bool,
+    /// --json (one object per file; an array for several files), --quiet
+    /// (the description on standard output is what was asked for and stays).
+    #[command(flatten)]
+    summary: crate::output::Summary,
 }
 
 pub fn run(args: &Args) -> anyhow::Result<()> {
@@ -45,7 +46,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             }
         }
     }
-    if args.json {
+    if args.summary.json {
         let text = match entries.as_slice() {
             [one] => serde_json::to_string_pretty(one),
             many => serde_json::to_string_pretty(many),

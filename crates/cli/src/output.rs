@@ -1,11 +1,72 @@
-//! Output folders: created if absent, and never written into when they
-//! already hold files unless the user asked for it, so that nothing recorded
-//! is overwritten by accident; and a failed run leaves no new empty folder
-//! behind ([`NewFolders`]).
+//! What a command gives back and where: output folders, created if absent
+//! and never written into when they already hold files unless the user
+//! asked for it, so that nothing recorded is overwritten by accident, and a
+//! failed run leaves no new empty folder behind ([`NewFolders`]); and the
+//! one grammar of its summary ([`Summary`]): human text on standard error
+//! (none with `-q`), the figures as one JSON value on standard output with
+//! `--json`, so standard output carries only what the user asked for.
 
 use std::path::{Path, PathBuf};
 
 use anyhow::Context;
+
+use crate::progress::Bars;
+
+/// `--json` and `--quiet`, the flags of a command's summary, flattened into
+/// every command that has one (`grammar.rs` checks that each does).
+#[derive(clap::Args, Debug, Clone, Copy, Default)]
+pub struct Summary {
+    /// Print the summary on standard output as JSON (one object; an array
+    /// of one object per input for several inputs); the human text stays on
+    /// standard error.
+    #[arg(long)]
+    pub json: bool,
+    /// No progress bars and no summary on standard error (warnings and
+    /// errors are still said).
+    #[arg(long, short = 'q')]
+    pub quiet: bool,
+}
+
+impl Summary {
+    /// The progress bars of the command (none with `--quiet`).
+    pub fn bars(&self) -> Bars {
+        Bars::new(!self.quiet)
+    }
+
+    /// Says a line of the human summary on standard error, unless `--quiet`.
+    pub fn say(&self, text: &str) {
+        if !self.quiet {
+            eprintln!("walkertrack: {text}");
+        }
+    }
+
+    /// With `--json`, prints `value` (the summary's figures) on standard
+    /// output; without it, prints nothing.
+    pub fn json<T: serde::Serialize + ?Sized>(&self, value: &T) -> anyhow::Result<()> {
+        if self.json {
+            print_json(value)?;
+        }
+        Ok(())
+    }
+
+    /// With `--json`, prints the JSON file at `path` (the summary the
+    /// command has just written, e.g. `summary.json`) on standard output as
+    /// it is, so the two never differ.
+    pub fn json_file(&self, path: &Path) -> anyhow::Result<()> {
+        if !self.json {
+            return Ok(());
+        }
+        let text =
+            std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+        print_stdout(&format!("{}\n", text.trim_end()))
+    }
+}
+
+/// `value` as pretty JSON on standard output, one value and a newline.
+pub fn print_json<T: serde::Serialize + ?Sized>(value: &T) -> anyhow::Result<()> {
+    let text = serde_json::to_string_pretty(value).context("cannot write the summary as JSON")?;
+    print_stdout(&(text + "\n"))
+}
 
 /// Makes `dir` ready to receive a run's files (`experiment::prepare_dir`).
 pub fn prepare_dir(dir: &Path, overwrite: bool) -> anyhow::Result<()> {

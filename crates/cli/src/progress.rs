@@ -1,7 +1,10 @@
 //! The progress bars on the terminal, one style for every command: the
 //! libraries report their stages (`experiment::Progress`, or a callback of
-//! units done), and only the binary draws. `--quiet` draws nothing; neither
-//! does a standard error that is not a terminal (indicatif's own check).
+//! units done), and only the binary draws. `--quiet` draws nothing; a
+//! standard error that is not a terminal (a log file, a Slurm task's
+//! output, a test) gets no bar but one line as each stage ends, with the
+//! count it reached and its total (`tracking: 60/60 frames`), so a log says
+//! how far each stage went and a test can check that no bar passes its end.
 
 use std::sync::Mutex;
 use std::time::Duration;
@@ -16,7 +19,31 @@ const STEADY_TICK: Duration = Duration::from_secs(1);
 /// Draws each stage as a bar, one at a time.
 pub struct Bars {
     show: bool,
-    current: Mutex<Option<ProgressBar>>,
+    current: Mutex<Option<Drawn>>,
+}
+
+/// The stage being drawn: its bar, and its words for the line at its end.
+struct Drawn {
+    bar: ProgressBar,
+    what: String,
+    unit: String,
+}
+
+impl Drawn {
+    /// Clears the bar; where none was drawn (standard error is no
+    /// terminal), says how far the stage went instead.
+    fn end(self) {
+        if self.bar.is_hidden() {
+            let total = self.bar.length().map(|n| format!("/{n}")).unwrap_or_default();
+            eprintln!(
+                "walkertrack: {}: {}{total} {}",
+                self.what,
+                self.bar.position(),
+                self.unit
+            );
+        }
+        self.bar.finish_and_clear();
+    }
 }
 
 impl Bars {
@@ -33,12 +60,12 @@ impl Bars {
     /// bar).
     pub fn note(&self, text: &str) {
         self.with_bar(|current| match current {
-            Some(bar) if !bar.is_hidden() => bar.println(text),
+            Some(drawn) if !drawn.bar.is_hidden() => drawn.bar.println(text),
             _ => eprintln!("{text}"),
         });
     }
 
-    fn with_bar(&self, f: impl FnOnce(&mut Option<ProgressBar>)) {
+    fn with_bar(&self, f: impl FnOnce(&mut Option<Drawn>)) {
         // A thread that panicked while drawing leaves the bar as good as it was.
         let mut current = self
             .current
@@ -67,25 +94,30 @@ impl Progress for Bars {
             ProgressStyle::with_template(&template).unwrap_or_else(|_| ProgressStyle::default_bar()),
         );
         bar.enable_steady_tick(STEADY_TICK);
+        let drawn = Drawn {
+            bar,
+            what: stage.what.to_string(),
+            unit: stage.unit.to_string(),
+        };
         self.with_bar(|current| {
-            if let Some(previous) = current.replace(bar) {
-                previous.finish_and_clear();
+            if let Some(previous) = current.replace(drawn) {
+                previous.end();
             }
         });
     }
 
     fn advance(&self, units: u64) {
         self.with_bar(|current| {
-            if let Some(bar) = current {
-                bar.inc(units);
+            if let Some(drawn) = current {
+                drawn.bar.inc(units);
             }
         });
     }
 
     fn finish(&self) {
         self.with_bar(|current| {
-            if let Some(bar) = current.take() {
-                bar.finish_and_clear();
+            if let Some(drawn) = current.take() {
+                drawn.end();
             }
         });
     }

@@ -87,20 +87,16 @@ pub struct Args {
     /// between the runs it does at once.
     #[arg(long, default_value_t = 0)]
     threads: usize,
-    /// Print the figures on standard output as JSON: reconstruction.json's,
-    /// or for a batch one object per run (runs.csv's columns); the human
-    /// summary stays on standard error.
-    #[arg(long)]
-    json: bool,
     /// A batch's runs at once (default: as many as threads, each on one).
     #[arg(long, value_name = "N", default_value_t = 0)]
     jobs: usize,
     /// Replace the files of an existing, non-empty --out folder.
     #[arg(long)]
     overwrite: bool,
-    /// No progress bar.
-    #[arg(long, short = 'q')]
-    quiet: bool,
+    /// --json (reconstruction.json; for a batch one object per run,
+    /// runs.csv's columns), --quiet.
+    #[command(flatten)]
+    summary: crate::output::Summary,
 }
 
 #[derive(Clone, Copy, clap::ValueEnum)]
@@ -141,32 +137,30 @@ struct Settings {
 }
 
 /// One run: its input, its folder, whether it draws bars, and where its
-/// notes go (stderr, or a batch's line for the run).
+/// words go (stderr, or a batch's lines for the run).
 struct One<'a> {
     input: &'a Path,
     out: &'a Path,
     quiet: bool,
-    say: &'a (dyn Fn(&str) + Sync),
+    voice: &'a crate::batch::Voice<'a>,
 }
 
 pub fn run(args: &Args) -> anyhow::Result<()> {
     let expanded = batch::expand(&args.inputs, batch::InputKind::Reconstruct)?;
     let settings = settings(args)?;
     if !expanded.batch {
+        let voice = crate::batch::Voice {
+            say: &|text| args.summary.say(text),
+            note: &|text| eprintln!("walkertrack: {text}"),
+        };
         let one = One {
             input: &expanded.inputs[0],
             out: &args.out,
-            quiet: args.quiet,
-            say: &|text| eprintln!("walkertrack: {text}"),
+            quiet: args.summary.quiet,
+            voice: &voice,
         };
         reconstruct_one(args, &settings, &one)?;
-        if args.json {
-            let path = args.out.join(output::SUMMARY_JSON);
-            let text =
-                std::fs::read_to_string(&path).with_context(|| format!("cannot read {}", path.display()))?;
-            crate::output::print_stdout(&(text + "\n"))?;
-        }
-        return Ok(());
+        return args.summary.json_file(&args.out.join(output::SUMMARY_JSON));
     }
     if let Some(flag) = args.one_input_flag() {
         anyhow::bail!(
@@ -182,17 +176,17 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     let batch_args = crate::batch::BatchArgs {
         out: &args.out,
         jobs,
-        quiet: args.quiet,
+        quiet: args.summary.quiet,
         overwrite: args.overwrite,
-        json: args.json,
+        json: args.summary.json,
         what: "reconstructing",
     };
-    crate::batch::run(&batch_args, &runs, &|run, say| {
+    crate::batch::run(&batch_args, &runs, &|run, voice| {
         let one = One {
             input: &run.input,
             out: &run.out,
             quiet: true,
-            say,
+            voice,
         };
         reconstruct_one(args, &settings, &one)
     })
@@ -285,7 +279,7 @@ fn reconstruct_one(args: &Args, settings: &Settings, one: &One) -> anyhow::Resul
         reference,
         params,
     } = settings;
-    let say = one.say;
+    let (say, note) = (one.voice.say, one.voice.note);
     let is_recording = one.input.is_file()
         && std::fs::File::open(one.input)
             .and_then(|mut f| {
@@ -342,20 +336,20 @@ fn reconstruct_one(args: &Args, settings: &Settings, one: &One) -> anyhow::Resul
         // dropped ones are), not a reason to reconstruct nothing.
         let recording = recording::Recording::open_verified(one.input)?;
         if recording.recovery().truncated {
-            say(&format!(
+            note(&format!(
                 "note: {} was cut off; using the {} frames recovered",
                 one.input.display(),
                 recording.frame_count()
             ));
         }
         if recording.recovery().damaged {
-            say(&format!(
+            note(&format!(
                 "note: {} is damaged; reconstructing the {} frames that are sound",
                 one.input.display(),
                 recording.frame_count()
             ));
             for line in crate::recover::describe_damaged(&recording.damaged_frames()) {
-                say(&format!("note: skipped {line}"));
+                note(&format!("note: skipped {line}"));
             }
         }
         first_frame_ns = recording
@@ -495,7 +489,7 @@ fn import_footage(args: &Args, one: &One) -> anyhow::Result<PathBuf> {
     let summary = footage::import(one.input, &options, &out, args.overwrite, Some(&mut tick));
     bars.finish();
     let summary = summary?;
-    (one.say)(&format!(
+    (one.voice.say)(&format!(
         "imported {} frames of {}x{} at {} fps into {}",
         summary.frames,
         summary.width_px,

@@ -12,42 +12,59 @@ pub struct Args {
     /// The cut or damaged recording (left as it is).
     #[arg(value_name = "IN")]
     input: PathBuf,
-    /// The clean recording to write (a new file; never IN, never through a symbolic link).
-    #[arg(value_name = "OUT")]
-    output: PathBuf,
+    /// The clean recording to write (a new file; never IN, never through a
+    /// symbolic link); or give it as --out.
+    #[arg(value_name = "OUT", required_unless_present = "out", conflicts_with = "out")]
+    output: Option<PathBuf>,
+    /// The clean recording to write (as OUT).
+    #[arg(long, short = 'o', value_name = "FILE")]
+    out: Option<PathBuf>,
     /// Replace OUT if it is an existing file.
     #[arg(long)]
     overwrite: bool,
+    /// --json (what was written and lost), --quiet.
+    #[command(flatten)]
+    summary: crate::output::Summary,
 }
 
 pub fn run(args: &Args) -> anyhow::Result<()> {
-    let report = recording::recover(&args.input, &args.output, args.overwrite)?;
-    eprintln!(
-        "walkertrack: wrote {} ({} frames in {} chunks, {} bytes), whole and indexed",
+    let Some(output) = args.output.as_ref().or(args.out.as_ref()) else {
+        anyhow::bail!("give the clean recording to write: OUT, or --out FILE");
+    };
+    let report = recording::recover(&args.input, output, args.overwrite)?;
+    let say = |text: String| args.summary.say(&text);
+    say(format!(
+        "wrote {} ({} frames in {} chunks, {} bytes), whole and indexed",
         report.output.display(),
         report.frames,
         report.chunks,
         report.bytes
-    );
+    ));
     match &report.problem {
-        None => eprintln!(
-            "walkertrack: {} was sound: nothing was lost",
-            args.input.display()
-        ),
+        None => say(format!("{} was sound: nothing was lost", args.input.display())),
         Some(problem) => {
-            eprintln!("walkertrack: {}: {problem}", args.input.display());
+            say(format!("{}: {problem}", args.input.display()));
             for line in describe_damaged(&report.damaged_frames) {
-                eprintln!("walkertrack: lost {line}");
+                say(format!("lost {line}"));
             }
             if report.truncated {
-                eprintln!(
-                    "walkertrack: {} was cut off: what came after its last whole chunk is lost",
+                say(format!(
+                    "{} was cut off: what came after its last whole chunk is lost",
                     args.input.display()
-                );
+                ));
             }
         }
     }
-    Ok(())
+    args.summary.json(&serde_json::json!({
+        "input": args.input.display().to_string(),
+        "output": report.output.display().to_string(),
+        "frames": report.frames,
+        "chunks": report.chunks,
+        "bytes": report.bytes,
+        "truncated": report.truncated,
+        "problem": report.problem,
+        "damaged_frames": report.damaged_frames,
+    }))
 }
 
 /// One line per damaged stretch: which frames, how many, why.

@@ -27,6 +27,9 @@ pub struct Args {
     /// --config, --acquire, --start-pixel, --out, --overwrite (shared with simulate).
     #[command(flatten)]
     pub(crate) run: crate::loop_args::LoopArgs,
+    /// --json (replay.json), --quiet.
+    #[command(flatten)]
+    summary: crate::output::Summary,
 }
 
 pub fn run(args: &Args) -> anyhow::Result<()> {
@@ -45,8 +48,8 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         args.run.overwrite,
     )
     .with_context(|| format!("replaying {}", args.recording.display()))?;
-    eprintln!(
-        "walkertrack: {} frames replayed, {} compared, {} decided otherwise than recorded{}",
+    args.summary.say(&format!(
+        "{} frames replayed, {} compared, {} decided otherwise than recorded{}",
         summary.frames,
         summary.compared,
         summary.differing,
@@ -55,8 +58,8 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             .as_deref()
             .map(|d| format!(" (first: {d})"))
             .unwrap_or_default()
-    );
+    ));
     let json = serde_json::to_string_pretty(&summary)? + "\n";
     experiment::output::write_file(&out.join("replay.json"), json.as_bytes(), args.run.overwrite)?;
-    Ok(())
+    args.summary.json(&summary)
 }

@@ -21,6 +21,9 @@ pub struct Args {
     /// No mosaic (it needs the recording's frames).
     #[arg(long, conflicts_with = "new_mosaic")]
     no_mosaic: bool,
+    /// --json (the page written, whether it analysed first, its notes), --quiet.
+    #[command(flatten)]
+    summary: crate::output::Summary,
 }
 
 pub fn run(args: &Args) -> anyhow::Result<()> {
@@ -47,8 +50,8 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     for note in &written.notes {
         eprintln!("walkertrack: note: {note}");
     }
-    eprintln!(
-        "walkertrack: wrote {}{}{}",
+    args.summary.say(&format!(
+        "wrote {}{}{}",
         written.path.display(),
         if written.analysed {
             " (analysed first: analysis.json)"
@@ -60,6 +63,11 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         } else {
             ""
         }
-    );
-    Ok(())
+    ));
+    args.summary.json(&serde_json::json!({
+        "report": written.path.display().to_string(),
+        "analysed": written.analysed,
+        "with_mosaic": written.with_mosaic,
+        "notes": written.notes,
+    }))
 }

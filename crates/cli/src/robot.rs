@@ -58,6 +58,9 @@ pub struct Args {
     /// Replace the files of an existing, non-empty output folder.
     #[arg(long)]
     overwrite: bool,
+    /// --json (summary.json: how the run went and why it stopped), --quiet.
+    #[command(flatten)]
+    summary: crate::output::Summary,
     /// The operator's station (--serve): the page arms and stops the run
     /// instead of Enter and Ctrl-C (which still work).
     #[command(flatten)]
@@ -202,11 +205,11 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     if let Some((_, station)) = station {
         station.finish();
     }
-    report(&outcome, &path);
+    report(&args.summary, &outcome, &path);
     // What the recording's /events says, where a person looks first.
     let summary = serde_json::to_string_pretty(&outcome)? + "\n";
     experiment::output::write_file(&out.join("summary.json"), summary.as_bytes(), args.overwrite)?;
-    Ok(())
+    args.summary.json(&outcome)
 }
 
 /// The firmware harness and image for --hil, and a refusal that says where
@@ -237,14 +240,14 @@ fn hil_paths(dir: Option<&std::path::Path>) -> anyhow::Result<(PathBuf, PathBuf)
     )
 }
 
-fn report(outcome: &RobotOutcome, path: &std::path::Path) {
+fn report(summary: &crate::output::Summary, outcome: &RobotOutcome, path: &std::path::Path) {
     let found = outcome
         .losses
         .iter()
         .filter(|l| l.reacquired_at_s.is_some())
         .count();
-    eprintln!(
-        "walkertrack: {} frames, {} without the walker ({} losses, {found} found again); armed at {}; stopped at {:.2} s: {:?}",
+    summary.say(&format!(
+        "{} frames, {} without the walker ({} losses, {found} found again); armed at {}; stopped at {:.2} s: {:?}",
         outcome.frames,
         outcome.lost_frames,
         outcome.losses.len(),
@@ -254,6 +257,6 @@ fn report(outcome: &RobotOutcome, path: &std::path::Path) {
             .unwrap_or_else(|| "never".into()),
         outcome.stopped_at_s,
         outcome.stop
-    );
-    eprintln!("walkertrack: recording: {}", path.display());
+    ));
+    summary.say(&format!("recording: {}", path.display()));
 }

@@ -31,6 +31,9 @@ pub struct Args {
     /// Replace the files of an existing, non-empty --out folder.
     #[arg(long)]
     overwrite: bool,
+    /// --json (the frames written, the scenario and its seed), --quiet.
+    #[command(flatten)]
+    summary: crate::output::Summary,
 }
 
 pub const TRUTH_HEADER: &str = "frame,t,walker_x,walker_y,walker_heading,robot_x,robot_y,robot_theta,camera_x,camera_y,camera_theta,walker_u,walker_v";
@@ -97,11 +100,17 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     truth
         .flush()
         .with_context(|| format!("cannot write {}", truth_path.display()))?;
-    eprintln!(
-        "walkertrack: wrote {written} frames of `{}` (seed {}) and truth.csv to {}",
+    args.summary.say(&format!(
+        "wrote {written} frames of `{}` (seed {}) and truth.csv to {}",
         scenario.name,
         scenario.seed,
         args.out.display()
-    );
-    Ok(())
+    ));
+    args.summary.json(&serde_json::json!({
+        "frames": written,
+        "scenario": scenario.name,
+        "seed": scenario.seed,
+        "out": args.out.display().to_string(),
+        "truth": truth_path.display().to_string(),
+    }))
 }

@@ -24,9 +24,9 @@ pub struct Args {
     /// --config, --acquire, --start-pixel, --out, --overwrite (shared with replay).
     #[command(flatten)]
     pub(crate) run: crate::loop_args::LoopArgs,
-    /// No progress bar.
-    #[arg(long, short = 'q')]
-    quiet: bool,
+    /// --json (summary.json's figures), --quiet.
+    #[command(flatten)]
+    summary: crate::output::Summary,
     /// The operator's station (--serve): the run then goes at the camera's
     /// real rate, its wheels still until armed on the page.
     #[command(flatten)]
@@ -54,7 +54,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         &scenario,
         &params,
         &options,
-        &crate::progress::Bars::new(!args.quiet && station.is_none()),
+        &crate::progress::Bars::new(!args.summary.quiet && station.is_none()),
     );
     if let Some((_, station)) = station {
         station.finish();
@@ -66,15 +66,16 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         format!("{summary}\n").as_bytes(),
         args.run.overwrite,
     )?;
-    eprintln!(
-        "walkertrack: {} frames, {} lost, walker {:.2} m, robot {:.2} m, max off-centre {:.0} px, {:.1} us per step",
+    args.summary.say(&format!(
+        "{} frames, {} lost, walker {:.2} m, robot {:.2} m, max off-centre {:.0} px, {:.1} us per step",
         outcome.frames,
         outcome.lost_frames,
         outcome.walker_path_m,
         outcome.robot_path_m,
         outcome.max_offcentre_px,
         outcome.mean_step_us
-    );
+    ));
+    args.summary.json(&outcome)?;
     // Not a success: a script must not take a cut run for the whole one.
     if outcome.stop_reason == SimStopReason::Interrupted {
         anyhow::bail!(

@@ -60,9 +60,9 @@ pub struct Args {
     /// Replace the files of an existing, non-empty --out folder.
     #[arg(long)]
     overwrite: bool,
-    /// No progress bar.
-    #[arg(long, short = 'q')]
-    quiet: bool,
+    /// --json (validation.json), --quiet.
+    #[command(flatten)]
+    summary: crate::output::Summary,
 }
 
 pub fn run(args: &Args) -> anyhow::Result<()> {
@@ -99,16 +99,10 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     };
     let _new_folders = crate::output::NewFolders::note(&args.out);
     let started = Instant::now();
-    let v = validate(
-        &scenario,
-        &tracker,
-        &params,
-        &args.out,
-        &crate::progress::Bars::new(!args.quiet),
-    )?;
+    let v = validate(&scenario, &tracker, &params, &args.out, &args.summary.bars())?;
     let a = &v.aggregate;
-    eprintln!(
-        "walkertrack: {} runs of {}: {} passed; lost frames {}, fused ATE mean {:.3} mm max {:.3} mm, \
+    args.summary.say(&format!(
+        "{} runs of {}: {} passed; lost frames {}, fused ATE mean {:.3} mm max {:.3} mm, \
          max |gamma diff| {:.4}, max turn JS {:.4}; {:.0} s",
         a.runs,
         v.scenario,
@@ -119,9 +113,10 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         a.gamma_difference_max,
         a.turn_hist_distance_max,
         started.elapsed().as_secs_f64()
-    );
-    eprintln!("walkertrack: report: {}", args.out.join("report.html").display());
-    Ok(())
+    ));
+    args.summary
+        .say(&format!("report: {}", args.out.join("report.html").display()));
+    args.summary.json(&v)
 }
 
 /// `--real`: the runs scored against the shown trajectory.
@@ -148,8 +143,8 @@ fn run_real(args: &Args) -> anyhow::Result<()> {
     let a = &v.aggregate;
     let mm = |m: Option<f64>| m.map_or("-".to_string(), |m| format!("{:.3}", m * 1e3));
     for r in &v.runs {
-        eprintln!(
-            "walkertrack: run {} ({}): aligned by {:?}, delay {:.3} s; ATE {:.3} mm (RO {}, MVO {}, fused {}), \
+        args.summary.say(&format!(
+            "run {} ({}): aligned by {:?}, delay {:.3} s; ATE {:.3} mm (RO {}, MVO {}, fused {}), \
              gamma {:.4} vs {:.4}, turn JS {:.4}: {}",
             r.run,
             r.dir.display(),
@@ -163,19 +158,20 @@ fn run_real(args: &Args) -> anyhow::Result<()> {
             r.gamma_true,
             r.turn_hist_distance,
             if r.passed { "pass" } else { "fail" }
-        );
+        ));
     }
-    eprintln!(
-        "walkertrack: {} real runs: {} passed; fused ATE mean {} mm max {} mm, max |gamma diff| {:.4}, max turn JS {:.4}",
+    args.summary.say(&format!(
+        "{} real runs: {} passed; fused ATE mean {} mm max {} mm, max |gamma diff| {:.4}, max turn JS {:.4}",
         a.runs,
         a.runs_passed,
         mm(a.ate_mean_m.fused),
         mm(a.ate_max_m.fused),
         a.gamma_difference_max,
         a.turn_hist_distance_max
-    );
-    eprintln!("walkertrack: report: {}", args.out.join("report.html").display());
-    Ok(())
+    ));
+    args.summary
+        .say(&format!("report: {}", args.out.join("report.html").display()));
+    args.summary.json(&v)
 }
 
 /// Refuses a validation whose runs under way (`--threads`, or one run as

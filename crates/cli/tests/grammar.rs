@@ -2,7 +2,11 @@
 //! clap definitions themselves are checked by `src/grammar.rs`):
 //! `--version` names the commit, `completions SHELL` prints a script that
 //! knows every subcommand and flag, `-o` and `-q` work where `--out` and
-//! `--quiet` do.
+//! `--quiet` do; every summary is JSON on standard output with `--json`
+//! and human text on standard error, and every progress bar ends at its
+//! total.
+
+use std::path::Path;
 
 mod common;
 use common::{ok, s, scratch, stderr, walkertrack};
@@ -64,5 +68,376 @@ fn short_out_and_quiet_work_as_the_long_ones() {
         "--no-plots",
     ]));
     assert!(out.join("analysis.json").is_file());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The leaf subcommands the binary lists in its help (nested ones as
+/// `calibrate radius`; not clap's `help`), each with whether its own help
+/// offers `--json`.
+fn listed_commands(path: &[&str]) -> Vec<(String, bool)> {
+    let mut args = path.to_vec();
+    args.push("--help");
+    let o = walkertrack(&args);
+    ok(&o);
+    let help = String::from_utf8_lossy(&o.stdout).into_owned();
+    let Some(list) = help.split("Commands:\n").nth(1) else {
+        return vec![(path.join(" "), help.contains("--json"))];
+    };
+    let names: Vec<String> = list
+        .lines()
+        .take_while(|l| l.starts_with("  "))
+        .filter_map(|l| l.split_whitespace().next().map(str::to_string))
+        .filter(|n| n != "help")
+        .collect();
+    let mut found = vec![];
+    for name in &names {
+        let mut sub = path.to_vec();
+        sub.push(name);
+        found.extend(listed_commands(&sub));
+    }
+    found
+}
+
+/// Where a command of the summary test is run: its arguments, `{out}`
+/// standing for a fresh path per mode; whether its standard output without
+/// `--json` is what it was asked for (a description, robot.toml lines),
+/// and whether it also says a summary on standard error then; the exit
+/// status it ends with.
+struct Case {
+    command: &'static str,
+    args: Vec<String>,
+    prints: bool,
+    says: bool,
+    code: i32,
+}
+
+fn case(command: &'static str, args: &[&str]) -> Case {
+    Case {
+        command,
+        args: args.iter().map(|a| a.to_string()).collect(),
+        prints: false,
+        says: true,
+        code: 0,
+    }
+}
+
+/// The lines `walkertrack: WHAT: DONE/TOTAL UNIT` that a bar leaves on a
+/// standard error that is no terminal, as (what, done, total).
+fn bar_ends(stderr: &str) -> Vec<(String, u64, u64)> {
+    stderr
+        .lines()
+        .filter_map(|l| {
+            let rest = l.strip_prefix("walkertrack: ")?;
+            let (what, count) = rest.split_once(": ")?;
+            let (count, _unit) = count.split_once(' ')?;
+            let (done, total) = count.split_once('/')?;
+            Some((what.to_string(), done.parse().ok()?, total.parse().ok()?))
+        })
+        .collect()
+}
+
+/// Every subcommand with a summary, run three ways on quick inputs (a few
+/// simulated seconds, their reconstruction, random walks): `--json` puts
+/// one JSON object (an array of objects for several inputs) and nothing
+/// else on standard output; `-q` leaves both outputs empty but for what the
+/// command was asked for; plainly, the human summary is on standard error
+/// alone, and every progress bar ends at its total. A command that takes
+/// `--json` and is not run here fails the test.
+#[test]
+fn every_summary_is_json_on_stdout_and_human_text_on_stderr() {
+    let dir = scratch("summaries");
+    let d = |name: &str| dir.join(name).to_str().unwrap().to_string();
+    let (a1, a2, b1, b2) = (
+        d("walks/a1.csv"),
+        d("walks/a2.csv"),
+        d("walks/b1.csv"),
+        d("walks/b2.csv"),
+    );
+    for (k, file) in [&a1, &a2, &b1, &b2].into_iter().enumerate() {
+        common::walk_csv(Path::new(file), k as u64 + 1);
+    }
+    // The recordings and the reconstruction the later commands read.
+    let (rec1, rec2) = (d("sim-1/recording.mcap"), d("sim-2/recording.mcap"));
+    for (seed, out) in [("1", d("sim-1")), ("2", d("sim-2"))] {
+        ok(&walkertrack(&[
+            "simulate",
+            "--scenario",
+            "atta",
+            "--seed",
+            seed,
+            "--duration",
+            "3",
+            "-q",
+            "-o",
+            &out,
+        ]));
+    }
+    let recon = d("recon");
+    ok(&walkertrack(&["reconstruct", &rec1, "-o", &recon, "-q"]));
+    let trajectory = format!("{recon}/trajectory.csv");
+    let harness = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../firmware/build");
+    let robot_config = concat!(env!("CARGO_MANIFEST_DIR"), "/../../docs/robot.example.toml");
+    let mut cases = vec![
+        case("demo", &["--duration", "3", "-o", "{out}"]),
+        case(
+            "validate",
+            &[
+                "--scenario",
+                "lcd",
+                "--runs",
+                "1",
+                "--duration",
+                "3",
+                "-o",
+                "{out}",
+            ],
+        ),
+        case(
+            "simulate",
+            &["--scenario", "atta", "--duration", "2", "-o", "{out}"],
+        ),
+        case("reconstruct", &[&rec1, "-o", "{out}"]),
+        case("analyze", &[&trajectory, "--no-plots", "-o", "{out}"]),
+        case(
+            "compare",
+            &[
+                &a1,
+                &a2,
+                "--vs",
+                &b1,
+                &b2,
+                "--permutations",
+                "20",
+                "--no-plots",
+                "-o",
+                "{out}",
+            ],
+        ),
+        case("inspect", &[&rec1]),
+        case("recover", &[&rec1, "-o", "{out}.mcap"]),
+        case("replay", &[&rec1, "-o", "{out}"]),
+        case("report", &[&recon, "--no-mosaic"]),
+        case(
+            "sim-frames",
+            &["--scenario", "atta", "--frames", "2", "-o", "{out}"],
+        ),
+        case(
+            "calibrate radius",
+            &["--distance", "1", "--ticks-right", "3000", "--ticks-left", "3010"],
+        ),
+        case(
+            "calibrate separation",
+            &[
+                "--radius",
+                "0.03",
+                "--turns",
+                "3",
+                "--ticks-right",
+                "2000",
+                "--ticks-left",
+                "-2000",
+            ],
+        ),
+        case(
+            "calibrate umbmark",
+            &["--separation", "0.2", "--cw", "0.01,0.02", "--ccw", "-0.01,0.03"],
+        ),
+        case("calibrate scale", &["--ruler", "0,0,100,0", "--distance", "0.01"]),
+        case("batch", &["--slurm", &rec1, &rec2, "-o", "{out}"]),
+    ];
+    for case in cases.iter_mut() {
+        if case.command == "inspect" || case.command.starts_with("calibrate") {
+            case.prints = true;
+        }
+        // inspect's description on standard output is all it says.
+        case.says = case.command != "inspect";
+    }
+    // A batch: several inputs, one object each.
+    cases.push(case("reconstruct", &[&rec1, &rec2, "-o", "{out}"]));
+    cases.push(case(
+        "analyze",
+        &[
+            "--separate",
+            &a1,
+            &b1,
+            "--gamma-method",
+            "ols",
+            "--no-plots",
+            "-o",
+            "{out}",
+        ],
+    ));
+    // Gathering a batch whose tasks never ran: every run failed, and the
+    // rows still come out as JSON.
+    let mut gather = case("batch", &["--gather", &d("slurm-batch")]);
+    gather.code = 1;
+    ok(&walkertrack(&[
+        "batch",
+        "--slurm",
+        &rec1,
+        &rec2,
+        "-o",
+        &d("slurm-batch"),
+        "-q",
+    ]));
+    cases.push(gather);
+    let built = harness.join("harness").exists() && harness.join("walkertrack.elf").exists();
+    if built {
+        cases.push(case(
+            "robot",
+            &[
+                "--config",
+                robot_config,
+                "--hil",
+                "atta",
+                "--start-when-acquired",
+                "--duration",
+                "2",
+                "-o",
+                "{out}",
+            ],
+        ));
+    } else {
+        eprintln!("robot not run: the simavr harness is not built (firmware/ci.sh)");
+    }
+    // Run elsewhere only: `calibrate offset` needs frames taken turning in
+    // place; `robot` (above) the simavr harness.
+    let not_run = ["calibrate offset", "robot"];
+
+    let listed = listed_commands(&[]);
+    for (command, json) in &listed {
+        let covered = cases.iter().any(|c| c.command == command) || not_run.contains(&command.as_str());
+        assert!(
+            !*json || covered,
+            "`{command}` takes --json but this test does not run it: add a case"
+        );
+    }
+    for (k, case) in cases.iter().enumerate() {
+        let json_flag = listed.iter().any(|(c, json)| c == case.command && *json);
+        assert!(json_flag, "`{}` has no --json in its help", case.command);
+        for mode in ["json", "quiet", "plain"] {
+            let out = d(&format!("out/{k}-{}-{mode}", case.command.replace(' ', "-")));
+            let mut args: Vec<String> = case.command.split(' ').map(str::to_string).collect();
+            args.extend(case.args.iter().map(|a| a.replace("{out}", &out)));
+            match mode {
+                "json" => args.push("--json".into()),
+                "quiet" => args.push("-q".into()),
+                _ => {}
+            }
+            let argv: Vec<&str> = args.iter().map(String::as_str).collect();
+            let o = walkertrack(&argv);
+            let said = stderr(&o);
+            let shown = args.join(" ");
+            assert_eq!(o.status.code(), Some(case.code), "{shown}: {}", common::text(&o));
+            let stdout = String::from_utf8_lossy(&o.stdout);
+            match mode {
+                "json" => {
+                    let value: serde_json::Value = serde_json::from_str(&stdout)
+                        .unwrap_or_else(|e| panic!("{shown}: stdout is not JSON ({e}): {stdout}"));
+                    let objects = match &value {
+                        serde_json::Value::Array(all) => all.iter().all(|v| v.is_object()) && !all.is_empty(),
+                        v => v.is_object(),
+                    };
+                    assert!(objects, "{shown}: not an object or an array of them: {stdout}");
+                }
+                "quiet" if case.code == 0 => {
+                    assert!(said.is_empty(), "{shown}: -q, and stderr says: {said}");
+                }
+                _ => {}
+            }
+            if mode != "json" {
+                assert_eq!(
+                    !stdout.is_empty(),
+                    case.prints,
+                    "{shown}: stdout without --json: {stdout}"
+                );
+            }
+            if mode == "plain" {
+                assert_eq!(!said.is_empty(), case.says, "{shown}: stderr: {said}");
+                for (what, done, total) in bar_ends(&said) {
+                    assert_eq!(done, total, "{shown}: the {what} bar ended at {done}/{total}");
+                }
+            }
+        }
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The bars of the commands that have them end at their totals, none
+/// past it (the demo's once counted 1134/600): tracking, reconstructing
+/// (one run, and a batch's runs) and a validation's runs.
+#[test]
+fn progress_bars_end_at_their_totals() {
+    let dir = scratch("bars");
+    let d = |name: &str| dir.join(name).to_str().unwrap().to_string();
+    let runs: [(&[&str], &[&str]); 4] = [
+        (
+            &["demo", "--duration", "4", "--seed", "3"],
+            &["tracking", "reconstructing"],
+        ),
+        (
+            &["simulate", "--scenario", "lcd", "--duration", "3"],
+            &["tracking"],
+        ),
+        (
+            &["validate", "--scenario", "lcd", "--runs", "2", "--duration", "2"],
+            &[],
+        ),
+        (&["reconstruct"], &["reconstructing"]),
+    ];
+    ok(&walkertrack(&[
+        "simulate",
+        "--scenario",
+        "atta",
+        "--duration",
+        "2",
+        "-q",
+        "-o",
+        &d("a"),
+    ]));
+    ok(&walkertrack(&[
+        "simulate",
+        "--scenario",
+        "isopod",
+        "--duration",
+        "2",
+        "-q",
+        "-o",
+        &d("b"),
+    ]));
+    let (a, b) = (d("a/recording.mcap"), d("b/recording.mcap"));
+    for (k, (command, stages)) in runs.iter().enumerate() {
+        let out = d(&format!("out-{k}"));
+        let mut args = command.to_vec();
+        if command[0] == "reconstruct" {
+            args.push(&a);
+        }
+        args.extend(["-o", &out]);
+        let o = walkertrack(&args);
+        ok(&o);
+        let ends = bar_ends(&stderr(&o));
+        for stage in *stages {
+            assert!(
+                ends.iter().any(|(what, _, _)| what == stage),
+                "{}: no {stage} bar: {}",
+                args.join(" "),
+                stderr(&o)
+            );
+        }
+        assert!(!ends.is_empty(), "{}: no bar: {}", args.join(" "), stderr(&o));
+        for (what, done, total) in &ends {
+            assert_eq!(
+                done,
+                total,
+                "{}: the {what} bar ended at {done}/{total}",
+                args.join(" ")
+            );
+        }
+    }
+    // A batch: one bar over its runs.
+    let o = walkertrack(&["reconstruct", &a, &b, "-o", &d("batch")]);
+    ok(&o);
+    let ends = bar_ends(&stderr(&o));
+    assert_eq!(ends, [("reconstructing".to_string(), 2, 2)], "{}", stderr(&o));
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -124,8 +124,9 @@ fn analysis_messages_say_what_is_short_and_a_line_is_ballistic() {
         .collect();
     std::fs::write(&line, text).unwrap();
     let o = walkertrack(&["analyze", s(&line), "--no-plots", "--out", s(&dir.join("b"))]);
-    let said = String::from_utf8_lossy(&o.stdout);
+    let said = String::from_utf8_lossy(&o.stderr);
     assert!(o.status.success());
+    assert!(o.stdout.is_empty(), "the summary is on stderr");
     // "gamma = 2.000 ... (95 % CI ..., gls; ballistic)": the regime named.
     assert!(said.contains("; ballistic)"), "{said}");
     let _ = std::fs::remove_dir_all(&dir);
