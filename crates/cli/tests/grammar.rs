@@ -98,26 +98,36 @@ fn listed_commands(path: &[&str]) -> Vec<(String, bool)> {
     found
 }
 
-/// Where a command of the summary test is run: its arguments, `{out}`
-/// standing for a fresh path per mode; whether its standard output without
-/// `--json` is what it was asked for (a description, robot.toml lines),
-/// and whether it also says a summary on standard error then; the exit
-/// status it ends with.
+/// A command of the summary test: its words, its arguments (split at
+/// spaces; `{out}` is a fresh path per mode, `{NAME}` an input made
+/// first); whether its standard output without `--json` is what it was
+/// asked for (a description, robot.toml lines), and whether it also says a
+/// summary on standard error then; the stages whose bars it draws; the
+/// exit status it ends with.
 struct Case {
     command: &'static str,
-    args: Vec<String>,
+    args: &'static str,
     prints: bool,
     says: bool,
+    bars: &'static [&'static str],
     code: i32,
 }
 
-fn case(command: &'static str, args: &[&str]) -> Case {
+fn case(command: &'static str, args: &'static str) -> Case {
     Case {
         command,
-        args: args.iter().map(|a| a.to_string()).collect(),
-        prints: false,
-        says: true,
+        args,
+        prints: command == "inspect" || command.starts_with("calibrate"),
+        // inspect's description on standard output is all it says.
+        says: command != "inspect",
+        bars: &[],
         code: 0,
+    }
+}
+
+impl Case {
+    fn bars(self, bars: &'static [&'static str]) -> Self {
+        Self { bars, ..self }
     }
 }
 
@@ -141,25 +151,23 @@ fn bar_ends(stderr: &str) -> Vec<(String, u64, u64)> {
 /// one JSON object (an array of objects for several inputs) and nothing
 /// else on standard output; `-q` leaves both outputs empty but for what the
 /// command was asked for; plainly, the human summary is on standard error
-/// alone, and every progress bar ends at its total. A command that takes
-/// `--json` and is not run here fails the test.
+/// alone, and each of the command's progress bars (tracking, reconstructing
+/// one input or a batch, a validation's runs) ends at its total, not past
+/// it. A command that takes `--json` and is not run here fails the test.
 #[test]
 fn every_summary_is_json_on_stdout_and_human_text_on_stderr() {
     let dir = scratch("summaries");
     let d = |name: &str| dir.join(name).to_str().unwrap().to_string();
-    let (a1, a2, b1, b2) = (
-        d("walks/a1.csv"),
-        d("walks/a2.csv"),
-        d("walks/b1.csv"),
-        d("walks/b2.csv"),
-    );
-    for (k, file) in [&a1, &a2, &b1, &b2].into_iter().enumerate() {
-        common::walk_csv(Path::new(file), k as u64 + 1);
+    let mut inputs: Vec<(String, String)> = vec![];
+    for (k, name) in ["a1", "a2", "b1", "b2"].into_iter().enumerate() {
+        let file = d(&format!("walks/{name}.csv"));
+        common::walk_csv(Path::new(&file), k as u64 + 1);
+        inputs.push((name.to_string(), file));
     }
     // The recordings and the reconstruction the later commands read.
-    let (rec1, rec2) = (d("sim-1/recording.mcap"), d("sim-2/recording.mcap"));
-    for (seed, out) in [("1", d("sim-1")), ("2", d("sim-2"))] {
-        ok(&walkertrack(&[
+    for seed in ["1", "2"] {
+        let out = d(&format!("sim-{seed}"));
+        let args = [
             "simulate",
             "--scenario",
             "atta",
@@ -169,133 +177,81 @@ fn every_summary_is_json_on_stdout_and_human_text_on_stderr() {
             "3",
             "-q",
             "-o",
-            &out,
-        ]));
+        ];
+        ok(&walkertrack(&[&args[..], &[&out]].concat()));
+        inputs.push((format!("rec{seed}"), format!("{out}/recording.mcap")));
     }
     let recon = d("recon");
-    ok(&walkertrack(&["reconstruct", &rec1, "-o", &recon, "-q"]));
-    let trajectory = format!("{recon}/trajectory.csv");
-    let harness = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../firmware/build");
-    let robot_config = concat!(env!("CARGO_MANIFEST_DIR"), "/../../docs/robot.example.toml");
-    let mut cases = vec![
-        case("demo", &["--duration", "3", "-o", "{out}"]),
-        case(
-            "validate",
-            &[
-                "--scenario",
-                "lcd",
-                "--runs",
-                "1",
-                "--duration",
-                "3",
-                "-o",
-                "{out}",
-            ],
-        ),
-        case(
-            "simulate",
-            &["--scenario", "atta", "--duration", "2", "-o", "{out}"],
-        ),
-        case("reconstruct", &[&rec1, "-o", "{out}"]),
-        case("analyze", &[&trajectory, "--no-plots", "-o", "{out}"]),
-        case(
-            "compare",
-            &[
-                &a1,
-                &a2,
-                "--vs",
-                &b1,
-                &b2,
-                "--permutations",
-                "20",
-                "--no-plots",
-                "-o",
-                "{out}",
-            ],
-        ),
-        case("inspect", &[&rec1]),
-        case("recover", &[&rec1, "-o", "{out}.mcap"]),
-        case("replay", &[&rec1, "-o", "{out}"]),
-        case("report", &[&recon, "--no-mosaic"]),
-        case(
-            "sim-frames",
-            &["--scenario", "atta", "--frames", "2", "-o", "{out}"],
-        ),
-        case(
-            "calibrate radius",
-            &["--distance", "1", "--ticks-right", "3000", "--ticks-left", "3010"],
-        ),
-        case(
-            "calibrate separation",
-            &[
-                "--radius",
-                "0.03",
-                "--turns",
-                "3",
-                "--ticks-right",
-                "2000",
-                "--ticks-left",
-                "-2000",
-            ],
-        ),
-        case(
-            "calibrate umbmark",
-            &["--separation", "0.2", "--cw", "0.01,0.02", "--ccw", "-0.01,0.03"],
-        ),
-        case("calibrate scale", &["--ruler", "0,0,100,0", "--distance", "0.01"]),
-        case("batch", &["--slurm", &rec1, &rec2, "-o", "{out}"]),
-    ];
-    for case in cases.iter_mut() {
-        if case.command == "inspect" || case.command.starts_with("calibrate") {
-            case.prints = true;
-        }
-        // inspect's description on standard output is all it says.
-        case.says = case.command != "inspect";
-    }
-    // A batch: several inputs, one object each.
-    cases.push(case("reconstruct", &[&rec1, &rec2, "-o", "{out}"]));
-    cases.push(case(
-        "analyze",
-        &[
-            "--separate",
-            &a1,
-            &b1,
-            "--gamma-method",
-            "ols",
-            "--no-plots",
-            "-o",
-            "{out}",
-        ],
-    ));
-    // Gathering a batch whose tasks never ran: every run failed, and the
-    // rows still come out as JSON.
-    let mut gather = case("batch", &["--gather", &d("slurm-batch")]);
-    gather.code = 1;
+    ok(&walkertrack(&[
+        "reconstruct",
+        &d("sim-1/recording.mcap"),
+        "-o",
+        &recon,
+        "-q",
+    ]));
+    inputs.push(("recon".into(), recon));
     ok(&walkertrack(&[
         "batch",
         "--slurm",
-        &rec1,
-        &rec2,
+        &d("sim-1/recording.mcap"),
+        &d("sim-2/recording.mcap"),
         "-o",
-        &d("slurm-batch"),
+        &d("slurm"),
         "-q",
     ]));
-    cases.push(gather);
-    let built = harness.join("harness").exists() && harness.join("walkertrack.elf").exists();
-    if built {
+    inputs.push(("slurm".into(), d("slurm")));
+    inputs.push((
+        "robot_toml".into(),
+        concat!(env!("CARGO_MANIFEST_DIR"), "/../../docs/robot.example.toml").into(),
+    ));
+    let mut cases = vec![
+        case("demo", "--duration 3 -o {out}").bars(&["tracking", "reconstructing"]),
+        case("validate", "--scenario lcd --runs 1 --duration 3 -o {out}").bars(&["validating"]),
+        case("simulate", "--scenario atta --duration 2 -o {out}").bars(&["tracking"]),
+        case("reconstruct", "{rec1} -o {out}").bars(&["reconstructing"]),
+        // A batch: one object per run, one bar over the runs.
+        case("reconstruct", "{rec1} {rec2} -o {out}").bars(&["reconstructing"]),
+        case("analyze", "{recon}/trajectory.csv --no-plots -o {out}"),
+        case(
+            "analyze",
+            "--separate {a1} {b1} --gamma-method ols --no-plots -o {out}",
+        )
+        .bars(&["analysing"]),
+        case(
+            "compare",
+            "{a1} {a2} --vs {b1} {b2} --permutations 20 --no-plots -o {out}",
+        ),
+        case("inspect", "{rec1}"),
+        case("recover", "{rec1} -o {out}.mcap"),
+        case("replay", "{rec1} -o {out}"),
+        case("report", "{recon} --no-mosaic"),
+        case("sim-frames", "--scenario atta --frames 2 -o {out}"),
+        case(
+            "calibrate radius",
+            "--distance 1 --ticks-right 3000 --ticks-left 3010",
+        ),
+        case(
+            "calibrate separation",
+            "--radius 0.03 --turns 3 --ticks-right 2000 --ticks-left -2000",
+        ),
+        case(
+            "calibrate umbmark",
+            "--separation 0.2 --cw 0.01,0.02 --ccw -0.01,0.03",
+        ),
+        case("calibrate scale", "--ruler 0,0,100,0 --distance 0.01"),
+        case("batch", "--slurm {rec1} {rec2} -o {out}"),
+        // A batch whose tasks never ran: every run failed, and the rows
+        // still come out as JSON.
+        Case {
+            code: 1,
+            ..case("batch", "--gather {slurm}")
+        },
+    ];
+    let harness = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../firmware/build");
+    if harness.join("harness").exists() && harness.join("walkertrack.elf").exists() {
         cases.push(case(
             "robot",
-            &[
-                "--config",
-                robot_config,
-                "--hil",
-                "atta",
-                "--start-when-acquired",
-                "--duration",
-                "2",
-                "-o",
-                "{out}",
-            ],
+            "--config {robot_toml} --hil atta --start-when-acquired --duration 2 -o {out}",
         ));
     } else {
         eprintln!("robot not run: the simavr harness is not built (firmware/ci.sh)");
@@ -318,7 +274,13 @@ fn every_summary_is_json_on_stdout_and_human_text_on_stderr() {
         for mode in ["json", "quiet", "plain"] {
             let out = d(&format!("out/{k}-{}-{mode}", case.command.replace(' ', "-")));
             let mut args: Vec<String> = case.command.split(' ').map(str::to_string).collect();
-            args.extend(case.args.iter().map(|a| a.replace("{out}", &out)));
+            for arg in case.args.split(' ') {
+                let mut arg = arg.replace("{out}", &out);
+                for (name, path) in &inputs {
+                    arg = arg.replace(&format!("{{{name}}}"), path);
+                }
+                args.push(arg);
+            }
             match mode {
                 "json" => args.push("--json".into()),
                 "quiet" => args.push("-q".into()),
@@ -335,7 +297,7 @@ fn every_summary_is_json_on_stdout_and_human_text_on_stderr() {
                     let value: serde_json::Value = serde_json::from_str(&stdout)
                         .unwrap_or_else(|e| panic!("{shown}: stdout is not JSON ({e}): {stdout}"));
                     let objects = match &value {
-                        serde_json::Value::Array(all) => all.iter().all(|v| v.is_object()) && !all.is_empty(),
+                        serde_json::Value::Array(all) => !all.is_empty() && all.iter().all(|v| v.is_object()),
                         v => v.is_object(),
                     };
                     assert!(objects, "{shown}: not an object or an array of them: {stdout}");
@@ -354,90 +316,15 @@ fn every_summary_is_json_on_stdout_and_human_text_on_stderr() {
             }
             if mode == "plain" {
                 assert_eq!(!said.is_empty(), case.says, "{shown}: stderr: {said}");
-                for (what, done, total) in bar_ends(&said) {
+                let ends = bar_ends(&said);
+                let drawn: Vec<&str> = ends.iter().map(|(what, _, _)| what.as_str()).collect();
+                assert_eq!(drawn, case.bars, "{shown}: the bars drawn: {said}");
+                // The demo's once counted past its end (1134/600).
+                for (what, done, total) in &ends {
                     assert_eq!(done, total, "{shown}: the {what} bar ended at {done}/{total}");
                 }
             }
         }
     }
-    let _ = std::fs::remove_dir_all(&dir);
-}
-
-/// The bars of the commands that have them end at their totals, none
-/// past it (the demo's once counted 1134/600): tracking, reconstructing
-/// (one run, and a batch's runs) and a validation's runs.
-#[test]
-fn progress_bars_end_at_their_totals() {
-    let dir = scratch("bars");
-    let d = |name: &str| dir.join(name).to_str().unwrap().to_string();
-    let runs: [(&[&str], &[&str]); 4] = [
-        (
-            &["demo", "--duration", "4", "--seed", "3"],
-            &["tracking", "reconstructing"],
-        ),
-        (
-            &["simulate", "--scenario", "lcd", "--duration", "3"],
-            &["tracking"],
-        ),
-        (
-            &["validate", "--scenario", "lcd", "--runs", "2", "--duration", "2"],
-            &[],
-        ),
-        (&["reconstruct"], &["reconstructing"]),
-    ];
-    ok(&walkertrack(&[
-        "simulate",
-        "--scenario",
-        "atta",
-        "--duration",
-        "2",
-        "-q",
-        "-o",
-        &d("a"),
-    ]));
-    ok(&walkertrack(&[
-        "simulate",
-        "--scenario",
-        "isopod",
-        "--duration",
-        "2",
-        "-q",
-        "-o",
-        &d("b"),
-    ]));
-    let (a, b) = (d("a/recording.mcap"), d("b/recording.mcap"));
-    for (k, (command, stages)) in runs.iter().enumerate() {
-        let out = d(&format!("out-{k}"));
-        let mut args = command.to_vec();
-        if command[0] == "reconstruct" {
-            args.push(&a);
-        }
-        args.extend(["-o", &out]);
-        let o = walkertrack(&args);
-        ok(&o);
-        let ends = bar_ends(&stderr(&o));
-        for stage in *stages {
-            assert!(
-                ends.iter().any(|(what, _, _)| what == stage),
-                "{}: no {stage} bar: {}",
-                args.join(" "),
-                stderr(&o)
-            );
-        }
-        assert!(!ends.is_empty(), "{}: no bar: {}", args.join(" "), stderr(&o));
-        for (what, done, total) in &ends {
-            assert_eq!(
-                done,
-                total,
-                "{}: the {what} bar ended at {done}/{total}",
-                args.join(" ")
-            );
-        }
-    }
-    // A batch: one bar over its runs.
-    let o = walkertrack(&["reconstruct", &a, &b, "-o", &d("batch")]);
-    ok(&o);
-    let ends = bar_ends(&stderr(&o));
-    assert_eq!(ends, [("reconstructing".to_string(), 2, 2)], "{}", stderr(&o));
     let _ = std::fs::remove_dir_all(&dir);
 }
