@@ -131,6 +131,36 @@ impl Case {
     }
 }
 
+/// Frames of the `atta` robot turning in place at 0.25 rad/s for 2.4 s
+/// (as `calibrate offset` wants them), as PNG in `dir/turn/`, and their
+/// headings (radians from the first, one a line) in `dir/turn.txt`; the
+/// camera's metres per pixel.
+fn turn_in_place(dir: &Path) -> f64 {
+    use hal::{Drive, FrameSource};
+    let scenario = sim::Scenario::preset("atta").unwrap();
+    let mut sim = sim::Simulator::new(&scenario).unwrap();
+    let camera = *sim.camera_model();
+    let turn = scenario.robot.drive.wheel_speeds(0.0, 0.25);
+    let mut frame = hal::Frame::new(camera.width_px, camera.height_px);
+    let start_rad = sim.robot_pose().theta;
+    let mut headings = String::new();
+    std::fs::create_dir_all(dir.join("turn")).unwrap();
+    for k in 0..(2.4 * scenario.fps) as usize {
+        sim.command(turn).unwrap();
+        sim.next_frame(&mut frame).unwrap();
+        headings += &format!("{}\n", sim.last_truth().unwrap().robot.theta - start_rad);
+        let file = std::fs::File::create(dir.join(format!("turn/frame_{k:03}.png"))).unwrap();
+        let mut png = png::Encoder::new(file, camera.width_px, camera.height_px);
+        png.set_color(png::ColorType::Grayscale);
+        png.write_header()
+            .unwrap()
+            .write_image_data(&frame.pixels)
+            .unwrap();
+    }
+    std::fs::write(dir.join("turn.txt"), headings).unwrap();
+    camera.m_per_px
+}
+
 /// The lines `walkertrack: WHAT: DONE/TOTAL UNIT` that a bar leaves on a
 /// standard error that is no terminal, as (what, done, total).
 fn bar_ends(stderr: &str) -> Vec<(String, u64, u64)> {
@@ -200,6 +230,10 @@ fn every_summary_is_json_on_stdout_and_human_text_on_stderr() {
         "-q",
     ]));
     inputs.push(("slurm".into(), d("slurm")));
+    let m_per_px = turn_in_place(&dir);
+    inputs.push(("turn".into(), d("turn")));
+    inputs.push(("turn_txt".into(), d("turn.txt")));
+    inputs.push(("m_per_px".into(), m_per_px.to_string()));
     inputs.push((
         "robot_toml".into(),
         concat!(env!("CARGO_MANIFEST_DIR"), "/../../docs/robot.example.toml").into(),
@@ -239,6 +273,10 @@ fn every_summary_is_json_on_stdout_and_human_text_on_stderr() {
             "--separation 0.2 --cw 0.01,0.02 --ccw -0.01,0.03",
         ),
         case("calibrate scale", "--ruler 0,0,100,0 --distance 0.01"),
+        case(
+            "calibrate offset",
+            "--frames {turn} --headings {turn_txt} --m-per-px {m_per_px}",
+        ),
         case("batch", "--slurm {rec1} {rec2} -o {out}"),
         // A batch whose tasks never ran: every run failed, and the rows
         // still come out as JSON.
@@ -256,9 +294,8 @@ fn every_summary_is_json_on_stdout_and_human_text_on_stderr() {
     } else {
         eprintln!("robot not run: the simavr harness is not built (firmware/ci.sh)");
     }
-    // Run elsewhere only: `calibrate offset` needs frames taken turning in
-    // place; `robot` (above) the simavr harness.
-    let not_run = ["calibrate offset", "robot"];
+    // Run only where the simavr harness is built.
+    let not_run = ["robot"];
 
     let listed = listed_commands(&[]);
     for (command, json) in &listed {
