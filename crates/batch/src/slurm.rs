@@ -62,7 +62,7 @@ pub struct SlurmOptions {
     /// as many as Slurm gives.
     pub max_running: u32,
     /// The arguments each `walkertrack reconstruct` is given besides its
-    /// input, `--out`, `--threads` and `--quiet` (e.g. `--m-per-px`,
+    /// input, `--out` and `--threads` (e.g. `--m-per-px`, `--quiet`,
     /// `--fps`, `--config`).
     pub reconstruct_args: Vec<String>,
     /// The footage's metres per pixel (`--m-per-px`), for sizing image
@@ -278,7 +278,7 @@ fn array_script(k: usize, class: &ArrayClass, dir: &Path, options: &SlurmOptions
          IFS=$'\\t' read -r name input < <(sed -n \"$((SLURM_ARRAY_TASK_ID + 1))p\" \"$slurm/tasks-{k}.tsv\")\n\
          log=\"$slurm/logs/$name.err\"\n\
          {walkertrack} reconstruct \"$input\" --out {dir}/\"$name\" --threads \"${{SLURM_CPUS_PER_TASK:-{cpus}}}\" \
-         --quiet {args} 2> \"$log\"\n\
+         {args} 2> \"$log\"\n\
          status=$?\n\
          cat \"$log\" >&2\n\
          if [ \"$status\" -ne 0 ]; then\n  \

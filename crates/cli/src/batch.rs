@@ -211,13 +211,14 @@ pub fn run_command(args: &Args) -> anyhow::Result<()> {
         bail!("--slurm needs --out DIR");
     };
     // What each task's script gives, so that giving them again is refused.
-    let mut check: Vec<String> = ["INPUT", "--out", "DIR", "--threads", "1", "--quiet"]
+    // Not --quiet: a task's log keeps its summary and how far each stage went.
+    let mut check: Vec<String> = ["INPUT", "--out", "DIR", "--threads", "1"]
         .map(String::from)
         .to_vec();
     check.extend(args.reconstruct_args.iter().cloned());
     let parsed = ReconstructCheck::try_parse_from(&check).map_err(|e| {
         anyhow::anyhow!(
-            "the arguments after `--` for each reconstruct (the scripts give INPUT, --out, --threads and --quiet): {}",
+            "the arguments after `--` for each reconstruct (the scripts give INPUT, --out and --threads): {}",
             e.to_string().trim_end()
         )
     })?;

@@ -279,9 +279,10 @@ fn slurm_scripts_run_each_task_and_gather_runs_csv() {
         "--out",
         s(&dir.join("x")),
         "--",
-        "--quiet",
+        "--threads",
+        "2",
     ]);
-    assert!(stderr(&o).contains("--quiet"), "{}", stderr(&o));
+    assert!(stderr(&o).contains("--threads"), "{}", stderr(&o));
     assert!(!dir.join("x").exists());
 
     // Each task as Slurm runs it, then the gather.
