@@ -1,7 +1,7 @@
-//! `walkertrack recover IN OUT`: a clean, whole recording written from what
-//! a cut or damaged one still holds (`recording::recover`), and what was
-//! recovered and lost said; also the words `inspect` and `reconstruct` use
-//! for the frames damage cost.
+//! `walkertrack recover IN OUT` (or `IN -o OUT`): a clean, whole recording
+//! written from what a cut or damaged one still holds
+//! (`recording::recover`), and what was recovered and lost said; also the
+//! words `inspect` and `reconstruct` use for the frames damage cost.
 
 use std::path::PathBuf;
 
@@ -19,7 +19,7 @@ pub struct Args {
     /// The clean recording to write (as OUT).
     #[arg(long, short = 'o', value_name = "FILE")]
     out: Option<PathBuf>,
-    /// Replace OUT if it is an existing file.
+    /// Replace OUT (or --out) if it is an existing file.
     #[arg(long)]
     overwrite: bool,
     /// --json (what was written and lost), --quiet.
