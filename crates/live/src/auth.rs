@@ -74,6 +74,21 @@ impl Token {
         Ok(Self(token.to_string()))
     }
 
+    /// The token in `path`, which must exist (a robot's token, as the
+    /// station holds it): refused naming the file when it cannot be read
+    /// or holds no token.
+    pub fn read(path: &Path) -> Result<Self, LiveError> {
+        let text = std::fs::read_to_string(path).map_err(|source| LiveError::Io {
+            path: path.to_path_buf(),
+            action: "reading the token",
+            source,
+        })?;
+        Self::parse(&text).map_err(|message| LiveError::File {
+            path: path.to_path_buf(),
+            message,
+        })
+    }
+
     /// The token in `path`, or, where there is no such file, a new one
     /// written there (mode 0600); `true` when it was made.
     pub fn from_file(path: &Path) -> Result<(Self, bool), LiveError> {

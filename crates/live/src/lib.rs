@@ -10,14 +10,18 @@
 //! all viewers (`hub`), optional TLS (`tls`, rustls), and the page, one
 //! self-contained HTML file embedded in the binary (`page.html`), and the
 //! same run's recording channels over the Foxglove WebSocket protocol
-//! (`foxglove`, `--foxglove`).
+//! (`foxglove`, `--foxglove`). The lab's station over several robots
+//! (`walkertrack station`) is `station`, a client of each robot's API
+//! (`robot_link`) with a page of its own (`station.html`).
 
 pub mod auth;
 mod error;
 pub mod foxglove;
 pub mod http;
 pub mod hub;
+pub mod robot_link;
 pub mod server;
+pub mod station;
 pub mod tls;
 pub mod ws;
 
@@ -25,4 +29,5 @@ pub use auth::Token;
 pub use error::LiveError;
 pub use hub::{HubOptions, Status};
 pub use server::{parse_addr, parse_addr_with, LiveServer, ServeOptions, DEFAULT_PORT};
+pub use station::{Station, StationOptions, DEFAULT_STATION_PORT};
 pub use tls::TlsFiles;

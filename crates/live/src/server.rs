@@ -41,7 +41,7 @@ pub const REPLY_WAIT: Duration = Duration::from_secs(2);
 /// The operator's page.
 const PAGE: &str = include_str!("page.html");
 /// What the page may load: itself only.
-const PAGE_POLICY: &str = "default-src 'none'; script-src 'unsafe-inline'; style-src 'unsafe-inline'; \
+pub(crate) const PAGE_POLICY: &str = "default-src 'none'; script-src 'unsafe-inline'; style-src 'unsafe-inline'; \
      img-src 'self' blob: data:; connect-src 'self'; base-uri 'none'; form-action 'none'; frame-ancestors 'none'";
 
 /// How to serve.
@@ -229,7 +229,7 @@ impl Drop for LiveServer {
 
 /// A listener on `addr`, polled (so that shutting down needs no
 /// connection to wake it), and the address it got.
-fn listen(addr: SocketAddr) -> Result<(TcpListener, SocketAddr), LiveError> {
+pub(crate) fn listen(addr: SocketAddr) -> Result<(TcpListener, SocketAddr), LiveError> {
     let refuse = |source| LiveError::Bind {
         addr: addr.to_string(),
         source,
@@ -259,7 +259,7 @@ fn accept(listener: &TcpListener, shared: &Arc<Shared>, door: Door) {
 }
 
 /// Counts a connection while it lives.
-struct Slot<'a>(&'a AtomicUsize);
+pub(crate) struct Slot<'a>(pub(crate) &'a AtomicUsize);
 
 impl Drop for Slot<'_> {
     fn drop(&mut self) {
@@ -350,7 +350,18 @@ fn foxglove(mut stream: Stream, request: &Request, peer: SocketAddr, shared: &Sh
 /// can set neither, the query's `token`); the refusal (401, or 429 for an
 /// address locked out) otherwise.
 fn authorise(request: &Request, ip: IpAddr, shared: &Shared) -> Result<(), Response> {
-    if let Some(wait) = shared.throttle.locked(ip) {
+    check_token(request, ip, &shared.token, &shared.throttle)
+}
+
+/// [`authorise`] against `token`, failures counted in `throttle` (the
+/// station's page checks its own token so: `crate::station`).
+pub(crate) fn check_token(
+    request: &Request,
+    ip: IpAddr,
+    token: &Token,
+    throttle: &Throttle,
+) -> Result<(), Response> {
+    if let Some(wait) = throttle.locked(ip) {
         let seconds = wait.as_secs_f64().ceil().max(1.0) as u64;
         return Err(Response::error(
             429,
@@ -370,12 +381,12 @@ fn authorise(request: &Request, ip: IpAddr, shared: &Shared) -> Result<(), Respo
                 .flatten()
         });
     match given {
-        Some(token) if shared.token.matches(token) => {
-            shared.throttle.succeeded(ip);
+        Some(given) if token.matches(given) => {
+            throttle.succeeded(ip);
             Ok(())
         }
         given => {
-            shared.throttle.failed(ip);
+            throttle.failed(ip);
             let message = if given.is_some() {
                 "wrong token"
             } else {
@@ -447,7 +458,7 @@ struct Pixel {
 }
 
 /// The command a route and its body ask for, or why the body is refused.
-fn command_of(path: &str, body: &[u8]) -> Result<Command, String> {
+pub(crate) fn command_of(path: &str, body: &[u8]) -> Result<Command, String> {
     let blank = body.iter().all(u8::is_ascii_whitespace);
     let refused = |e: serde_json::Error| format!("the body of {path}: {e}");
     let simple = |command: Command| {

@@ -19,43 +19,10 @@ use std::time::Duration;
 
 use common::{http, wait_status};
 use serde_json::{json, Value};
-use tungstenite::protocol::Role;
+use testkit::foxglove::{binaries, next_text, open, Binary};
 use tungstenite::{Message, WebSocket};
 
 const TOKEN: &str = "foxglove-token-0123456789abcdef";
-
-/// Sends the upgrade for `target` offering `protocols`; the answer's head
-/// and, on 101, the socket.
-fn open(addr: SocketAddr, target: &str, protocols: &str) -> (String, Option<WebSocket<TcpStream>>) {
-    let mut stream = TcpStream::connect(addr).unwrap();
-    stream.set_read_timeout(Some(Duration::from_secs(20))).unwrap();
-    let protocols = if protocols.is_empty() {
-        String::new()
-    } else {
-        format!("Sec-WebSocket-Protocol: {protocols}\r\n")
-    };
-    let request = format!(
-        "GET {target} HTTP/1.1\r\nHost: {addr}\r\nUpgrade: websocket\r\nConnection: Upgrade\r\n\
-         Sec-WebSocket-Version: 13\r\nSec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\n{protocols}\r\n"
-    );
-    stream.write_all(request.as_bytes()).unwrap();
-    let mut head = Vec::new();
-    let mut byte = [0u8];
-    while !head.ends_with(b"\r\n\r\n") {
-        if stream.read_exact(&mut byte).is_err() {
-            break;
-        }
-        head.push(byte[0]);
-    }
-    let head = String::from_utf8_lossy(&head).into_owned();
-    if head.starts_with("HTTP/1.1 101") {
-        (head, Some(WebSocket::from_raw_socket(stream, Role::Client, None)))
-    } else {
-        let mut rest = String::new();
-        let _ = stream.read_to_string(&mut rest);
-        (head + &rest, None)
-    }
-}
 
 /// A Foxglove client as Foxglove opens one: the token in the URL's query.
 fn client(addr: SocketAddr) -> WebSocket<TcpStream> {
@@ -66,53 +33,6 @@ fn client(addr: SocketAddr) -> WebSocket<TcpStream> {
         "{head}"
     );
     socket.unwrap_or_else(|| panic!("no upgrade: {head}"))
-}
-
-fn next_text(socket: &mut WebSocket<TcpStream>) -> Value {
-    loop {
-        if let Message::Text(text) = socket.read().expect("a message") {
-            return serde_json::from_str(&text).unwrap();
-        }
-    }
-}
-
-/// A binary frame as the specification lays it out.
-#[derive(Debug)]
-enum Binary {
-    Data {
-        subscription: u32,
-        time_ns: u64,
-        payload: Vec<u8>,
-    },
-    Time(u64),
-}
-
-fn parse(frame: &[u8]) -> Binary {
-    match frame[0] {
-        1 => Binary::Data {
-            subscription: u32::from_le_bytes(frame[1..5].try_into().unwrap()),
-            time_ns: u64::from_le_bytes(frame[5..13].try_into().unwrap()),
-            payload: frame[13..].to_vec(),
-        },
-        2 => {
-            assert_eq!(frame.len(), 9, "a Time frame is 9 bytes");
-            Binary::Time(u64::from_le_bytes(frame[1..9].try_into().unwrap()))
-        }
-        op => panic!("opcode {op} is not the server's"),
-    }
-}
-
-/// The next `count` binary frames (text ones, the server's status, kept).
-fn binaries(socket: &mut WebSocket<TcpStream>, count: usize, texts: &mut Vec<Value>) -> Vec<Binary> {
-    let mut frames = Vec::new();
-    while frames.len() < count {
-        match socket.read().expect("a message") {
-            Message::Binary(data) => frames.push(parse(&data)),
-            Message::Text(text) => texts.push(serde_json::from_str(&text).unwrap()),
-            _ => {}
-        }
-    }
-    frames
 }
 
 #[test]

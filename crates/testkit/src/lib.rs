@@ -1,10 +1,12 @@
 //! What the tests of several crates share, so that it is written once: a
 //! headless Chromium found, started and driven over the DevTools protocol
-//! (`chromium`), and standard base64 decoding (`decode_base64`: the
-//! protocol's screenshots, Foxglove's schemas). A dev-dependency only:
-//! nothing here ships in the binary.
+//! (`chromium`), a Foxglove WebSocket client written from the protocol's
+//! specification (`foxglove`), and standard base64 decoding
+//! (`decode_base64`: the protocol's screenshots, Foxglove's schemas). A
+//! dev-dependency only: nothing here ships in the binary.
 
 pub mod chromium;
+pub mod foxglove;
 
 /// Standard base64 (with or without `=` padding), decoded; `None` for a
 /// character outside the alphabet.

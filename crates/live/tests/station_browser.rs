@@ -1,0 +1,171 @@
+//! The lab's station page (`walkertrack station`) in a real browser:
+//! headless Chromium driven over the DevTools protocol (`testkit`), over
+//! two simulated robots at the camera's rate and a third that is not
+//! there. The page loads with no console error, both robots' live images
+//! update, the absent robot shows as down, and the Stop button of one
+//! robot, clicked with the mouse, stops that robot and not the other.
+//!
+//! `docs/images/station-page.png` is this test's screenshot, written when
+//! `WALKERTRACK_SCREENSHOT` names a file. Skipped, saying so, where no
+//! Chromium is installed.
+
+mod common;
+
+use std::net::SocketAddr;
+use std::path::PathBuf;
+use std::time::Duration;
+
+use common::{http, wait_status};
+use live::robot_link::RobotSpec;
+use live::{Station, StationOptions, Token};
+use serde_json::json;
+use testkit::chromium::{Browser, Cdp};
+
+const ROBOT_A: &str = "page-robot-a-0123456789abcdef";
+const ROBOT_B: &str = "page-robot-b-0123456789abcdef";
+const STATION: &str = "page-station-0123456789abcdef";
+
+/// Stops both runs when a failing test unwinds.
+struct StopOnDrop(Vec<(SocketAddr, &'static str)>);
+
+impl Drop for StopOnDrop {
+    fn drop(&mut self) {
+        if std::thread::panicking() {
+            for (addr, token) in &self.0 {
+                let _ = std::panic::catch_unwind(|| http(*addr, "POST", "/api/stop", Some(token), ""));
+            }
+        }
+    }
+}
+
+#[test]
+fn the_station_page_shows_both_robots_live_and_stops_the_one_clicked() {
+    let Some(browser) = testkit::chromium::find() else {
+        eprintln!("{}", testkit::chromium::SKIPPED);
+        return;
+    };
+    let dir = common::scratch("station-browser");
+    let profile = dir.join("profile");
+    let (dir_a, dir_b) = (dir.join("a"), dir.join("b"));
+    for d in [&profile, &dir_a, &dir_b] {
+        std::fs::create_dir_all(d).unwrap();
+    }
+    let (a, link_a) = common::station(ROBOT_A, Some(&dir_a), |_| {});
+    let (b, link_b) = common::station(ROBOT_B, Some(&dir_b), |_| {});
+    let dead = std::net::TcpListener::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap();
+    let spec = |addr: SocketAddr, name: &str, token: &str| {
+        let file = dir.join(name);
+        std::fs::write(&file, token).unwrap();
+        RobotSpec::parse(&format!("http://{addr}#token-file={}", file.display())).unwrap()
+    };
+    let robots = vec![
+        spec(a.addr(), "a.token", ROBOT_A),
+        spec(b.addr(), "b.token", ROBOT_B),
+        spec(dead, "c.token", ROBOT_A),
+    ];
+    let options = StationOptions::new(
+        "127.0.0.1:0".parse().unwrap(),
+        Token::parse(STATION).unwrap(),
+        robots,
+    );
+    let station = Station::start(options).expect("the station starts");
+    let addr = station.addr();
+    let (a_addr, b_addr) = (a.addr(), b.addr());
+    std::thread::scope(|scope| {
+        let run_a = common::simulate(scope, &link_a, &dir_a, 120.0);
+        let run_b = common::simulate(scope, &link_b, &dir_b, 120.0);
+        let _stop = StopOnDrop(vec![(a_addr, ROBOT_A), (b_addr, ROBOT_B)]);
+        let chrome = Browser::launch(&browser, &profile, &["--window-size=1400,1000"]);
+        let mut cdp = Cdp::connect(&chrome);
+        for domain in ["Runtime.enable", "Log.enable", "Page.enable"] {
+            cdp.call(domain, json!({}));
+        }
+        cdp.call(
+            "Emulation.setDeviceMetricsOverride",
+            json!({"width": 1280, "height": 820, "deviceScaleFactor": 1, "mobile": false}),
+        );
+        cdp.call(
+            "Page.navigate",
+            json!({"url": format!("http://{addr}/#token={STATION}")}),
+        );
+
+        // Both live images update.
+        assert!(
+            cdp.until(
+                "app.robots.length === 3 && app.robots[0].images >= 5 && app.robots[1].images >= 5",
+                Duration::from_secs(40)
+            ),
+            "no live images: {:?}, {}",
+            cdp.errors(),
+            cdp.eval("app.robots.map((r) => r.images)")
+        );
+        let first = cdp.eval("app.robots.map((r) => r.meta ? r.meta.frame : null)");
+        let expression = format!(
+            "app.robots[0].meta.frame > {} && app.robots[1].meta.frame > {}",
+            first[0], first[1]
+        );
+        assert!(
+            cdp.until(&expression, Duration::from_secs(10)),
+            "an image stopped: {first}"
+        );
+        assert_eq!(
+            cdp.eval("location.hash"),
+            json!(""),
+            "the token left in the address bar"
+        );
+        assert!(
+            cdp.until(
+                "$('link-2').textContent === 'down' && $('link-0').textContent === 'up'",
+                Duration::from_secs(10)
+            ),
+            "{}",
+            cdp.eval("[$('link-0').textContent, $('link-2').textContent, $('why-2').textContent]")
+        );
+        assert_eq!(cdp.eval("$('stop-2').disabled"), json!(true));
+        assert_eq!(cdp.eval("app.robots[2].images"), json!(0));
+
+        if let Some(out) = std::env::var_os("WALKERTRACK_SCREENSHOT") {
+            let shot = cdp.call("Page.captureScreenshot", json!({"format": "png"}));
+            let png = testkit::decode_base64(shot["data"].as_str().unwrap()).unwrap();
+            std::fs::write(&out, png).unwrap();
+            eprintln!("screenshot: {}", PathBuf::from(out).display());
+        }
+
+        // Stop on robot 1, with the mouse: robot 1 stops, robot 0 goes on.
+        let (x, y) = cdp.centre_of("stop-1");
+        cdp.click(x, y);
+        let summary = run_b.join().unwrap().unwrap();
+        assert_eq!(summary.stop_reason, experiment::SimStopReason::OperatorStop);
+        assert!(
+            cdp.until("$('state-1').textContent === 'stopped'", Duration::from_secs(10)),
+            "the page never showed robot 1 stopped: {}",
+            cdp.eval("$('state-1').textContent")
+        );
+        assert_eq!(cdp.eval("$('stop-1').disabled"), json!(true));
+        let before = cdp.eval("app.robots[0].images").as_u64().unwrap();
+        assert!(
+            cdp.until(
+                &format!("app.robots[0].images > {before} + 5"),
+                Duration::from_secs(10)
+            ),
+            "robot 0's image stopped with robot 1"
+        );
+        let status = wait_status(a_addr, ROBOT_A, Duration::from_secs(5), |_| true);
+        assert_eq!(status["state"], "waiting", "robot 0 was touched: {status}");
+        assert_eq!(cdp.eval("$('state-0').textContent"), json!("waiting"));
+
+        // No console error from the start to here.
+        cdp.call("Runtime.evaluate", json!({"expression": "0"}));
+        let errors = cdp.errors();
+        assert!(errors.is_empty(), "the page's console: {errors:#?}");
+        drop(chrome);
+
+        http(a_addr, "POST", "/api/stop", Some(ROBOT_A), "");
+        let summary = run_a.join().unwrap().unwrap();
+        assert_eq!(summary.stop_reason, experiment::SimStopReason::OperatorStop);
+    });
+    drop(station);
+}
