@@ -41,7 +41,7 @@ pub const REPLY_WAIT: Duration = Duration::from_secs(2);
 /// The operator's page.
 const PAGE: &str = include_str!("page.html");
 /// What the page may load: itself only.
-pub(crate) const PAGE_POLICY: &str = "default-src 'none'; script-src 'unsafe-inline'; style-src 'unsafe-inline'; \
+const PAGE_POLICY: &str = "default-src 'none'; script-src 'unsafe-inline'; style-src 'unsafe-inline'; \
      img-src 'self' blob: data:; connect-src 'self'; base-uri 'none'; form-action 'none'; frame-ancestors 'none'";
 
 /// How to serve.
@@ -241,13 +241,31 @@ pub(crate) fn listen(addr: SocketAddr) -> Result<(TcpListener, SocketAddr), Live
 }
 
 fn accept(listener: &TcpListener, shared: &Arc<Shared>, door: Door) {
-    while !shared.shutdown.load(Ordering::SeqCst) {
+    let serving = Arc::clone(shared);
+    accept_each(
+        listener,
+        &shared.shutdown,
+        "live-connection",
+        move |stream, peer| connection(stream, peer, &serving, door),
+    );
+}
+
+/// Takes each connection to `listener` (polled) into a thread of its own
+/// named `thread_name`, where `serve` answers it, until `shutdown` (the
+/// lab's station's connections too: `crate::station`).
+pub(crate) fn accept_each(
+    listener: &TcpListener,
+    shutdown: &AtomicBool,
+    thread_name: &str,
+    serve: impl Fn(TcpStream, SocketAddr) + Clone + Send + 'static,
+) {
+    while !shutdown.load(Ordering::SeqCst) {
         match listener.accept() {
             Ok((stream, peer)) => {
-                let shared = Arc::clone(shared);
+                let serve = serve.clone();
                 let spawned = std::thread::Builder::new()
-                    .name("live-connection".into())
-                    .spawn(move || connection(stream, peer, &shared, door));
+                    .name(thread_name.into())
+                    .spawn(move || serve(stream, peer));
                 // Out of threads: the connection is dropped, the server goes on.
                 drop(spawned);
             }
@@ -267,20 +285,26 @@ impl Drop for Slot<'_> {
     }
 }
 
-fn connection(tcp: TcpStream, peer: SocketAddr, shared: &Shared, door: Door) {
-    let _slot = Slot(&shared.connections);
-    let busy = shared.connections.fetch_add(1, Ordering::SeqCst) >= shared.max_connections;
+/// A new connection's first steps (the lab's station's too): blocking with
+/// [`REQUEST_TIMEOUT`], TLS where `tls` is given, 503 when `busy`, then its
+/// request read, a malformed one answered with why. The stream and the
+/// request, or `None` where the connection ended there.
+pub(crate) fn first_request(
+    tcp: TcpStream,
+    tls: Option<&Arc<rustls::ServerConfig>>,
+    busy: bool,
+) -> Option<(Stream, Request)> {
     if tcp.set_nonblocking(false).is_err()
         || tcp.set_read_timeout(Some(REQUEST_TIMEOUT)).is_err()
         || tcp.set_write_timeout(Some(REQUEST_TIMEOUT)).is_err()
     {
-        return;
+        return None;
     }
     let _ = tcp.set_nodelay(true);
-    let mut stream = match &shared.tls {
+    let mut stream = match tls {
         Some(config) => match rustls::ServerConnection::new(Arc::clone(config)) {
             Ok(tls) => Stream::Tls(Box::new(rustls::StreamOwned::new(tls, tcp))),
-            Err(_) => return,
+            Err(_) => return None,
         },
         None => Stream::Plain(tcp),
     };
@@ -288,15 +312,23 @@ fn connection(tcp: TcpStream, peer: SocketAddr, shared: &Shared, door: Door) {
         let _ = Response::error(503, "too many connections; try again shortly")
             .with("Retry-After", "2")
             .write_to(&mut stream);
-        return;
+        return None;
     }
-    let request = match read_request(&mut stream) {
-        Ok(Some(request)) => request,
-        Ok(None) => return,
+    match read_request(&mut stream) {
+        Ok(Some(request)) => Some((stream, request)),
+        Ok(None) => None,
         Err(refusal) => {
             let _ = Response::error(refusal.status, &refusal.message).write_to(&mut stream);
-            return;
+            None
         }
+    }
+}
+
+fn connection(tcp: TcpStream, peer: SocketAddr, shared: &Shared, door: Door) {
+    let _slot = Slot(&shared.connections);
+    let busy = shared.connections.fetch_add(1, Ordering::SeqCst) >= shared.max_connections;
+    let Some((mut stream, request)) = first_request(tcp, shared.tls.as_ref(), busy) else {
+        return;
     };
     if door == Door::Foxglove {
         foxglove(stream, &request, peer, shared);
@@ -401,18 +433,7 @@ fn route(request: &Request, peer: SocketAddr, shared: &Shared) -> Response {
     let method = request.method.as_str();
     let path = request.path.as_str();
     if path == "/" || path == "/index.html" {
-        if method != "GET" && method != "HEAD" {
-            return Response::error(405, "the page is read with GET").with("Allow", "GET");
-        }
-        return Response {
-            status: 200,
-            headers: vec![
-                ("Content-Type", "text/html; charset=utf-8".into()),
-                ("Content-Security-Policy", PAGE_POLICY.into()),
-                ("Referrer-Policy", "no-referrer".into()),
-            ],
-            body: PAGE.as_bytes().to_vec(),
-        };
+        return page_response(method, PAGE);
     }
     if !path.starts_with("/api/") {
         return Response::error(404, &format!("nothing at {path}"));
@@ -443,6 +464,23 @@ fn route(request: &Request, peer: SocketAddr, shared: &Shared) -> Response {
             }
         }
         _ => Response::error(404, &format!("no such API: {path}")),
+    }
+}
+
+/// The answer to `method` on a self-contained `page` (this one's, the lab
+/// station's): GET or HEAD, loading nothing from elsewhere.
+pub(crate) fn page_response(method: &str, page: &'static str) -> Response {
+    if method != "GET" && method != "HEAD" {
+        return Response::error(405, "the page is read with GET").with("Allow", "GET");
+    }
+    Response {
+        status: 200,
+        headers: vec![
+            ("Content-Type", "text/html; charset=utf-8".into()),
+            ("Content-Security-Policy", PAGE_POLICY.into()),
+            ("Referrer-Policy", "no-referrer".into()),
+        ],
+        body: page.as_bytes().to_vec(),
     }
 }
 

@@ -19,7 +19,7 @@
 //! one and is dropped when a write waits [`crate::ws::WRITE_TIMEOUT`]; a
 //! command waits only for its own robot.
 
-use std::net::{SocketAddr, TcpListener, TcpStream};
+use std::net::{SocketAddr, TcpStream};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -29,7 +29,7 @@ use tungstenite::protocol::{Role, WebSocketConfig};
 use tungstenite::{Message, WebSocket};
 
 use crate::auth::{Throttle, Token};
-use crate::http::{is_timeout, read_request, Request, Response, Stream, REQUEST_TIMEOUT};
+use crate::http::{is_timeout, Request, Response, Stream};
 use crate::robot_link::{Changes, RobotLink, RobotSpec, RobotView};
 use crate::tls::TlsFiles;
 use crate::{ws, LiveError};
@@ -152,7 +152,15 @@ impl Station {
         let accepting = Arc::clone(&station.shared);
         let acceptor = std::thread::Builder::new()
             .name("station-accept".into())
-            .spawn(move || accept(&listener, &accepting))
+            .spawn(move || {
+                let serving = Arc::clone(&accepting);
+                crate::server::accept_each(
+                    &listener,
+                    &accepting.shutdown,
+                    "station-connection",
+                    move |tcp, peer| connection(tcp, peer, &serving),
+                );
+            })
             .map_err(spawn_error)?;
         station.threads.push(acceptor);
         Ok(station)
@@ -185,52 +193,11 @@ impl Drop for Station {
     }
 }
 
-fn accept(listener: &TcpListener, shared: &Arc<Shared>) {
-    while !shared.shutdown.load(Ordering::SeqCst) {
-        match listener.accept() {
-            Ok((stream, peer)) => {
-                let shared = Arc::clone(shared);
-                let spawned = std::thread::Builder::new()
-                    .name("station-connection".into())
-                    .spawn(move || connection(stream, peer, &shared));
-                // Out of threads: the connection is dropped, the station goes on.
-                drop(spawned);
-            }
-            Err(_) => std::thread::sleep(Duration::from_millis(20)),
-        }
-    }
-}
-
 fn connection(tcp: TcpStream, peer: SocketAddr, shared: &Shared) {
     let _slot = crate::server::Slot(&shared.connections);
     let busy = shared.connections.fetch_add(1, Ordering::SeqCst) >= shared.max_connections;
-    if tcp.set_nonblocking(false).is_err()
-        || tcp.set_read_timeout(Some(REQUEST_TIMEOUT)).is_err()
-        || tcp.set_write_timeout(Some(REQUEST_TIMEOUT)).is_err()
-    {
+    let Some((mut stream, request)) = crate::server::first_request(tcp, shared.tls.as_ref(), busy) else {
         return;
-    }
-    let _ = tcp.set_nodelay(true);
-    let mut stream = match &shared.tls {
-        Some(config) => match rustls::ServerConnection::new(Arc::clone(config)) {
-            Ok(tls) => Stream::Tls(Box::new(rustls::StreamOwned::new(tls, tcp))),
-            Err(_) => return,
-        },
-        None => Stream::Plain(tcp),
-    };
-    if busy {
-        let _ = Response::error(503, "too many connections; try again shortly")
-            .with("Retry-After", "2")
-            .write_to(&mut stream);
-        return;
-    }
-    let request = match read_request(&mut stream) {
-        Ok(Some(request)) => request,
-        Ok(None) => return,
-        Err(refusal) => {
-            let _ = Response::error(refusal.status, &refusal.message).write_to(&mut stream);
-            return;
-        }
     };
     if request.path == "/api/live" && ws::is_upgrade(&request) {
         let checked = crate::server::check_token(&request, peer.ip(), &shared.token, &shared.throttle)
@@ -255,18 +222,7 @@ fn route(request: &Request, peer: SocketAddr, shared: &Shared) -> Response {
     let method = request.method.as_str();
     let path = request.path.as_str();
     if path == "/" || path == "/index.html" {
-        if method != "GET" && method != "HEAD" {
-            return Response::error(405, "the page is read with GET").with("Allow", "GET");
-        }
-        return Response {
-            status: 200,
-            headers: vec![
-                ("Content-Type", "text/html; charset=utf-8".into()),
-                ("Content-Security-Policy", crate::server::PAGE_POLICY.into()),
-                ("Referrer-Policy", "no-referrer".into()),
-            ],
-            body: PAGE.as_bytes().to_vec(),
-        };
+        return crate::server::page_response(method, PAGE);
     }
     if !path.starts_with("/api/") {
         return Response::error(404, &format!("nothing at {path}"));

@@ -26,18 +26,6 @@ use testkit::chromium::{Browser, Cdp};
 
 const TOKEN: &str = "browser-token-0123456789abcdef";
 
-/// Stops the run when dropped: a failing test ends the simulated run
-/// instead of waiting out its two minutes.
-struct StopOnDrop(std::net::SocketAddr);
-
-impl Drop for StopOnDrop {
-    fn drop(&mut self) {
-        if std::thread::panicking() {
-            let _ = std::panic::catch_unwind(|| http(self.0, "POST", "/api/stop", Some(TOKEN), ""));
-        }
-    }
-}
-
 #[test]
 fn the_page_shows_the_run_live_and_its_buttons_act() {
     let Some(browser) = testkit::chromium::find() else {
@@ -51,20 +39,9 @@ fn the_page_shows_the_run_live_and_its_buttons_act() {
     let addr = station.addr();
     std::thread::scope(|scope| {
         let run = common::simulate(scope, &link, &dir, 120.0);
-        let _stop = StopOnDrop(addr);
+        let _stop = common::StopOnDrop(vec![(addr, TOKEN)]);
         let chrome = Browser::launch(&browser, &profile, &["--window-size=1400,1000"]);
-        let mut cdp = Cdp::connect(&chrome);
-        for domain in ["Runtime.enable", "Log.enable", "Page.enable"] {
-            cdp.call(domain, json!({}));
-        }
-        cdp.call(
-            "Emulation.setDeviceMetricsOverride",
-            json!({"width": 1280, "height": 900, "deviceScaleFactor": 1, "mobile": false}),
-        );
-        cdp.call(
-            "Page.navigate",
-            json!({"url": format!("http://{addr}/#token={TOKEN}")}),
-        );
+        let mut cdp = Cdp::open(&chrome, 1280, 900, &format!("http://{addr}/#token={TOKEN}"));
 
         // The live image updates.
         assert!(
@@ -139,10 +116,7 @@ fn the_page_shows_the_run_live_and_its_buttons_act() {
         if let Some(out) = std::env::var_os("WALKERTRACK_SCREENSHOT") {
             // A few seconds of tracking on the map first.
             std::thread::sleep(Duration::from_secs(6));
-            let shot = cdp.call("Page.captureScreenshot", json!({"format": "png"}));
-            let png = testkit::decode_base64(shot["data"].as_str().unwrap()).unwrap();
-            std::fs::write(&out, png).unwrap();
-            eprintln!("screenshot: {}", PathBuf::from(out).display());
+            cdp.screenshot(&PathBuf::from(out));
         }
 
         // Stop, with the mouse: the run ends cleanly, the page says so.

@@ -11,7 +11,6 @@
 mod common;
 
 use std::net::SocketAddr;
-use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use common::{http, viewer, wait_status};
@@ -24,18 +23,6 @@ const ROBOT_A: &str = "robot-a-token-0123456789abcdef";
 const ROBOT_B: &str = "robot-b-token-0123456789abcdef";
 const ROBOT_C: &str = "robot-c-token-0123456789abcdef";
 const STATION: &str = "station-token-0123456789abcdef";
-
-/// `token` in `dir/name`, as a lab keeps a robot's token.
-fn token_file(dir: &Path, name: &str, token: &str) -> PathBuf {
-    let path = dir.join(name);
-    std::fs::write(&path, format!("{token}\n")).unwrap();
-    path
-}
-
-/// `--robot`'s text for the robot at `addr` with its token in `file`.
-fn robot(addr: SocketAddr, file: &Path) -> RobotSpec {
-    RobotSpec::parse(&format!("http://{addr}#token-file={}", file.display())).unwrap()
-}
 
 /// The station's `/api/robots` once `test` holds of it, within `timeout`.
 fn wait_robots(station: SocketAddr, timeout: Duration, test: impl Fn(&[Value]) -> bool) -> Vec<Value> {
@@ -55,19 +42,6 @@ fn wait_robots(station: SocketAddr, timeout: Duration, test: impl Fn(&[Value]) -
     }
 }
 
-/// Stops both runs when a failing test unwinds, instead of waiting out their minute.
-struct StopOnDrop(Vec<(SocketAddr, &'static str)>);
-
-impl Drop for StopOnDrop {
-    fn drop(&mut self) {
-        if std::thread::panicking() {
-            for (addr, token) in &self.0 {
-                let _ = std::panic::catch_unwind(|| http(*addr, "POST", "/api/stop", Some(token), ""));
-            }
-        }
-    }
-}
-
 #[test]
 fn the_station_shows_each_robot_and_stops_only_the_one_asked() {
     let dir = common::scratch("station");
@@ -83,26 +57,18 @@ fn the_station_shows_each_robot_and_stops_only_the_one_asked() {
         .local_addr()
         .unwrap();
     let robots = vec![
-        robot(a.addr(), &token_file(&dir, "a.token", ROBOT_A)),
-        robot(b.addr(), &token_file(&dir, "b.token", ROBOT_B)),
-        robot(
-            c.addr(),
-            &token_file(&dir, "c.token", "not-robot-c-token-0123456789"),
-        ),
-        robot(dead, &token_file(&dir, "d.token", ROBOT_A)),
+        common::robot_spec(&dir, "a.token", a.addr(), ROBOT_A),
+        common::robot_spec(&dir, "b.token", b.addr(), ROBOT_B),
+        common::robot_spec(&dir, "c.token", c.addr(), "not-robot-c-token-0123456789"),
+        common::robot_spec(&dir, "d.token", dead, ROBOT_A),
     ];
-    let options = StationOptions::new(
-        "127.0.0.1:0".parse().unwrap(),
-        Token::parse(STATION).unwrap(),
-        robots,
-    );
-    let station = Station::start(options).expect("the station starts");
+    let station = common::lab_station(STATION, robots);
     let addr = station.addr();
     let (a_addr, b_addr) = (a.addr(), b.addr());
     std::thread::scope(|scope| {
         let run_a = common::simulate(scope, &link_a, &dir_a, 60.0);
         let run_b = common::simulate(scope, &link_b, &dir_b, 60.0);
-        let _stop = StopOnDrop(vec![(a_addr, ROBOT_A), (b_addr, ROBOT_B)]);
+        let _stop = common::StopOnDrop(vec![(a_addr, ROBOT_A), (b_addr, ROBOT_B)]);
 
         // The page needs no token; the API does.
         let page = http(addr, "GET", "/", None, "");
@@ -231,36 +197,24 @@ fn the_station_shows_each_robot_and_stops_only_the_one_asked() {
 #[test]
 fn a_station_without_a_robots_token_does_not_start() {
     let dir = common::scratch("station-refusals");
+    let refusal = |robots: Vec<RobotSpec>| {
+        let options = StationOptions::new(
+            "127.0.0.1:0".parse().unwrap(),
+            Token::parse(STATION).unwrap(),
+            robots,
+        );
+        Station::start(options).err().expect("refused").to_string()
+    };
+    let nowhere: SocketAddr = "127.0.0.1:9".parse().unwrap();
     let missing = dir.join("no-such.token");
-    let spec = RobotSpec::parse(&format!("http://127.0.0.1:9#token-file={}", missing.display())).unwrap();
-    let token = || Token::parse(STATION).unwrap();
-    let error = Station::start(StationOptions::new(
-        "127.0.0.1:0".parse().unwrap(),
-        token(),
-        vec![spec],
-    ))
-    .err()
-    .expect("refused");
-    assert!(error.to_string().contains("no-such.token"), "{error}");
-    let short = token_file(&dir, "short.token", "short");
-    let spec = robot("127.0.0.1:9".parse().unwrap(), &short);
-    let error = Station::start(StationOptions::new(
-        "127.0.0.1:0".parse().unwrap(),
-        token(),
-        vec![spec],
-    ))
-    .err()
-    .expect("refused");
+    let missing = RobotSpec::parse(&format!("http://{nowhere}#token-file={}", missing.display())).unwrap();
+    let error = refusal(vec![missing]);
+    assert!(error.contains("no-such.token"), "{error}");
+    let error = refusal(vec![common::robot_spec(&dir, "short.token", nowhere, "short")]);
     assert!(
-        error.to_string().contains("short.token") && error.to_string().contains("at least 16"),
+        error.contains("short.token") && error.contains("at least 16"),
         "{error}"
     );
-    let error = Station::start(StationOptions::new(
-        "127.0.0.1:0".parse().unwrap(),
-        token(),
-        vec![],
-    ))
-    .err()
-    .expect("refused");
-    assert!(error.to_string().contains("at least one robot"), "{error}");
+    let error = refusal(vec![]);
+    assert!(error.contains("at least one robot"), "{error}");
 }

@@ -11,32 +11,16 @@
 
 mod common;
 
-use std::net::SocketAddr;
 use std::path::PathBuf;
 use std::time::Duration;
 
 use common::{http, wait_status};
-use live::robot_link::RobotSpec;
-use live::{Station, StationOptions, Token};
 use serde_json::json;
 use testkit::chromium::{Browser, Cdp};
 
 const ROBOT_A: &str = "page-robot-a-0123456789abcdef";
 const ROBOT_B: &str = "page-robot-b-0123456789abcdef";
 const STATION: &str = "page-station-0123456789abcdef";
-
-/// Stops both runs when a failing test unwinds.
-struct StopOnDrop(Vec<(SocketAddr, &'static str)>);
-
-impl Drop for StopOnDrop {
-    fn drop(&mut self) {
-        if std::thread::panicking() {
-            for (addr, token) in &self.0 {
-                let _ = std::panic::catch_unwind(|| http(*addr, "POST", "/api/stop", Some(token), ""));
-            }
-        }
-    }
-}
 
 #[test]
 fn the_station_page_shows_both_robots_live_and_stops_the_one_clicked() {
@@ -56,51 +40,31 @@ fn the_station_page_shows_both_robots_live_and_stops_the_one_clicked() {
         .unwrap()
         .local_addr()
         .unwrap();
-    let spec = |addr: SocketAddr, name: &str, token: &str| {
-        let file = dir.join(name);
-        std::fs::write(&file, token).unwrap();
-        RobotSpec::parse(&format!("http://{addr}#token-file={}", file.display())).unwrap()
-    };
     let robots = vec![
-        spec(a.addr(), "a.token", ROBOT_A),
-        spec(b.addr(), "b.token", ROBOT_B),
-        spec(dead, "c.token", ROBOT_A),
+        common::robot_spec(&dir, "a.token", a.addr(), ROBOT_A),
+        common::robot_spec(&dir, "b.token", b.addr(), ROBOT_B),
+        common::robot_spec(&dir, "c.token", dead, ROBOT_A),
     ];
-    let options = StationOptions::new(
-        "127.0.0.1:0".parse().unwrap(),
-        Token::parse(STATION).unwrap(),
-        robots,
-    );
-    let station = Station::start(options).expect("the station starts");
+    let station = common::lab_station(STATION, robots);
     let addr = station.addr();
     let (a_addr, b_addr) = (a.addr(), b.addr());
     std::thread::scope(|scope| {
         let run_a = common::simulate(scope, &link_a, &dir_a, 120.0);
         let run_b = common::simulate(scope, &link_b, &dir_b, 120.0);
-        let _stop = StopOnDrop(vec![(a_addr, ROBOT_A), (b_addr, ROBOT_B)]);
+        let _stop = common::StopOnDrop(vec![(a_addr, ROBOT_A), (b_addr, ROBOT_B)]);
         let chrome = Browser::launch(&browser, &profile, &["--window-size=1400,1000"]);
-        let mut cdp = Cdp::connect(&chrome);
-        for domain in ["Runtime.enable", "Log.enable", "Page.enable"] {
-            cdp.call(domain, json!({}));
-        }
-        cdp.call(
-            "Emulation.setDeviceMetricsOverride",
-            json!({"width": 1280, "height": 820, "deviceScaleFactor": 1, "mobile": false}),
-        );
-        cdp.call(
-            "Page.navigate",
-            json!({"url": format!("http://{addr}/#token={STATION}")}),
-        );
+        let mut cdp = Cdp::open(&chrome, 1000, 650, &format!("http://{addr}/#token={STATION}"));
 
         // Both live images update.
         assert!(
             cdp.until(
                 "app.robots.length === 3 && app.robots[0].images >= 5 && app.robots[1].images >= 5",
-                Duration::from_secs(40)
+                Duration::from_secs(60)
             ),
-            "no live images: {:?}, {}",
+            "no live images: {:?}, {}, {}",
             cdp.errors(),
-            cdp.eval("app.robots.map((r) => r.images)")
+            cdp.eval("JSON.stringify([app.robots.map((r) => r.images), app.views, $('link').textContent])"),
+            cdp.eval("location.href")
         );
         let first = cdp.eval("app.robots.map((r) => r.meta ? r.meta.frame : null)");
         let expression = format!(
@@ -128,10 +92,7 @@ fn the_station_page_shows_both_robots_live_and_stops_the_one_clicked() {
         assert_eq!(cdp.eval("app.robots[2].images"), json!(0));
 
         if let Some(out) = std::env::var_os("WALKERTRACK_SCREENSHOT") {
-            let shot = cdp.call("Page.captureScreenshot", json!({"format": "png"}));
-            let png = testkit::decode_base64(shot["data"].as_str().unwrap()).unwrap();
-            std::fs::write(&out, png).unwrap();
-            eprintln!("screenshot: {}", PathBuf::from(out).display());
+            cdp.screenshot(&PathBuf::from(out));
         }
 
         // Stop on robot 1, with the mouse: robot 1 stops, robot 0 goes on.

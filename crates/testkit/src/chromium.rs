@@ -191,6 +191,22 @@ impl Cdp {
         cdp
     }
 
+    /// Connects to `browser`, listens to the page's console, exceptions
+    /// and log (for [`Cdp::errors`]), sizes its viewport to `width` x
+    /// `height` CSS pixels and opens `url`.
+    pub fn open(browser: &Browser, width: u32, height: u32, url: &str) -> Cdp {
+        let mut cdp = Cdp::connect(browser);
+        for domain in ["Runtime.enable", "Log.enable", "Page.enable"] {
+            cdp.call(domain, json!({}));
+        }
+        cdp.call(
+            "Emulation.setDeviceMetricsOverride",
+            json!({"width": width, "height": height, "deviceScaleFactor": 1, "mobile": false}),
+        );
+        cdp.call("Page.navigate", json!({ "url": url }));
+        cdp
+    }
+
     /// Sends `method` to the page and waits for its answer.
     pub fn call(&mut self, method: &str, params: Value) -> Value {
         let id = self.next_id;
@@ -263,6 +279,14 @@ impl Cdp {
              return [b.left + b.width / 2, b.top + b.height / 2]; }})()"
         ));
         (rect[0].as_f64().unwrap(), rect[1].as_f64().unwrap())
+    }
+
+    /// The page as it is now, as PNG, written to `out`.
+    pub fn screenshot(&mut self, out: &Path) {
+        let shot = self.call("Page.captureScreenshot", json!({"format": "png"}));
+        let png = crate::decode_base64(shot["data"].as_str().expect("a screenshot")).expect("base64");
+        std::fs::write(out, png).unwrap_or_else(|e| panic!("{}: {e}", out.display()));
+        eprintln!("screenshot: {}", out.display());
     }
 
     /// What the page said in its console as errors, and its uncaught

@@ -11,7 +11,8 @@ use std::thread::{Scope, ScopedJoinHandle};
 use std::time::Duration;
 
 use experiment::live::LiveLink;
-use live::{LiveError, LiveServer, ServeOptions, Token};
+use live::robot_link::RobotSpec;
+use live::{LiveError, LiveServer, ServeOptions, Station, StationOptions, Token};
 
 use tungstenite::protocol::Role;
 use tungstenite::{Message, WebSocket};
@@ -201,4 +202,37 @@ pub fn wait_status(
         assert!(start.elapsed() < timeout, "the status never came: {status}");
         std::thread::sleep(Duration::from_millis(50));
     }
+}
+
+/// Stops the runs behind these robots' stations (address, token) when a
+/// failing test unwinds: the simulated runs end instead of waiting out
+/// their duration.
+pub struct StopOnDrop(pub Vec<(SocketAddr, &'static str)>);
+
+impl Drop for StopOnDrop {
+    fn drop(&mut self) {
+        if std::thread::panicking() {
+            for (addr, token) in &self.0 {
+                let _ = std::panic::catch_unwind(|| http(*addr, "POST", "/api/stop", Some(token), ""));
+            }
+        }
+    }
+}
+
+/// `--robot`'s robot at `addr`, its `token` written to `dir/file` as a lab
+/// keeps a robot's token.
+pub fn robot_spec(dir: &Path, file: &str, addr: SocketAddr, token: &str) -> RobotSpec {
+    let path = dir.join(file);
+    std::fs::write(&path, format!("{token}\n")).unwrap();
+    RobotSpec::parse(&format!("http://{addr}#token-file={}", path.display())).unwrap()
+}
+
+/// The lab's station over `robots` on a free loopback port with `token`.
+pub fn lab_station(token: &str, robots: Vec<RobotSpec>) -> Station {
+    let options = StationOptions::new(
+        "127.0.0.1:0".parse().unwrap(),
+        Token::parse(token).unwrap(),
+        robots,
+    );
+    Station::start(options).expect("the station starts")
 }
