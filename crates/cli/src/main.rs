@@ -23,6 +23,7 @@ mod serve;
 mod signals;
 mod sim_frames;
 mod simulate;
+mod station;
 mod validate;
 
 use std::path::PathBuf;
@@ -75,6 +76,8 @@ enum Command {
     Replay(replay::Args),
     /// The real-time loop on the robot (or, with --hil, with the firmware in simavr), recorded.
     Robot(robot::Args),
+    /// One page over several robots (--robot URL#token-file=FILE ...): each one's status and live image, its buttons relayed.
+    Station(station::Args),
     /// Measure the robot: wheel radius and separation, UMBmark, metres per pixel, camera offset.
     Calibrate(calibrate::Args),
     /// Render frames of a simulated scenario, the robot driven open loop, with ground truth.
@@ -155,6 +158,7 @@ fn main() -> ExitCode {
         Command::Recover(args) => recover::run(&args),
         Command::Replay(args) => replay::run(&args),
         Command::Robot(args) => robot::run(&args),
+        Command::Station(args) => station::run(&args),
         Command::Calibrate(args) => calibrate::run(&args),
         Command::Analyze(args) => analyze::run(&args),
         Command::Compare(args) => compare::run(&args),

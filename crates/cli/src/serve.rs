@@ -79,11 +79,7 @@ impl ServeArgs {
         let (link, end) = experiment::live::link();
         let server = live::LiveServer::start(options, end).context("cannot start the operator's station")?;
         let url = server.url();
-        let whence = match (&self.token_file, made) {
-            (Some(path), true) => format!(" (new, written to {})", path.display()),
-            (Some(path), false) => format!(" (from {})", path.display()),
-            (None, _) => " (for this run only; --token-file FILE keeps one)".to_string(),
-        };
+        let whence = token_whence(self.token_file.as_deref(), made, "this run");
         eprintln!("walkertrack: the operator's station: {url}");
         eprintln!("walkertrack: token{whence}: {}", token.reveal());
         eprintln!("walkertrack: open {url}#token={}", token.reveal());
@@ -106,6 +102,16 @@ impl ServeArgs {
                 linger: Duration::from_secs_f64(self.linger),
             },
         )))
+    }
+}
+
+/// Where the token printed came from, for `for_what` (`this run`) when no
+/// file keeps it (`walkertrack station` says its own too).
+pub fn token_whence(token_file: Option<&Path>, made: bool, for_what: &str) -> String {
+    match (token_file, made) {
+        (Some(path), true) => format!(" (new, written to {})", path.display()),
+        (Some(path), false) => format!(" (from {})", path.display()),
+        (None, _) => format!(" (for {for_what} only; --token-file FILE keeps one)"),
     }
 }
 

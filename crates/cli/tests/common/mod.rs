@@ -172,6 +172,11 @@ impl Background {
         }
     }
 
+    /// Its process id.
+    pub fn pid(&self) -> u32 {
+        self.child.id()
+    }
+
     /// What it has printed on standard error so far.
     pub fn said(&self) -> String {
         self.said.lock().unwrap().clone()
