@@ -144,7 +144,10 @@ fn a_simulated_run_is_watched_and_commanded_live() {
         let summary = run.join().unwrap().unwrap();
         assert_eq!(summary.stop_reason, experiment::SimStopReason::EmergencyStop);
 
-        let stopped = wait_status(addr, TOKEN, Duration::from_secs(5), |s| s["state"] == "stopped");
+        // The state may read stopped a moment before the hub has the stop's reason.
+        let stopped = wait_status(addr, TOKEN, Duration::from_secs(5), |s| {
+            s["state"] == "stopped" && !s["stop_reason"].is_null()
+        });
         assert_eq!(stopped["stop_reason"]["kind"], "estop", "{stopped}");
         assert_eq!(http(addr, "POST", "/api/arm", Some(TOKEN), "").status, 409);
         drop(stalled);

@@ -130,7 +130,10 @@ fn the_page_shows_the_run_live_and_its_buttons_act() {
             cdp.eval("app.status.state")
         );
         assert_eq!(cdp.eval("$('stop').disabled"), json!(true));
-        let stopped = wait_status(addr, TOKEN, Duration::from_secs(5), |s| s["state"] == "stopped");
+        // The state may read stopped a moment before the hub has the stop's reason.
+        let stopped = wait_status(addr, TOKEN, Duration::from_secs(5), |s| {
+            s["state"] == "stopped" && !s["stop_reason"].is_null()
+        });
         assert_eq!(stopped["stop_reason"]["kind"], "operator_stop", "{stopped}");
 
         // No console error from the start to here.

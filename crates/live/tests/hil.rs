@@ -95,7 +95,10 @@ fn a_run_in_the_loop_is_armed_and_stopped_from_the_station() {
         assert_eq!(stop.status, 200, "{stop:?}");
         println!("stop: {}", stop.json()["message"]);
         let outcome = run.join().unwrap().unwrap();
-        let stopped = wait_status(addr, TOKEN, Duration::from_secs(5), |s| s["state"] == "stopped");
+        // The state may read stopped a moment before the hub has the stop's reason.
+        let stopped = wait_status(addr, TOKEN, Duration::from_secs(5), |s| {
+            s["state"] == "stopped" && !s["stop_reason"].is_null()
+        });
         assert_eq!(stopped["stop_reason"]["kind"], "operator_stop", "{stopped}");
         outcome
     });
