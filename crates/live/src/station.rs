@@ -9,14 +9,14 @@
 //! |---|---|
 //! | `GET /` | the station's page (no token: it asks for one) |
 //! | `GET /api/robots` | each robot: `name`, `url`, `link` (`connecting`, `up`, `down`, `refused`), `message`, its last `status`, `images`, `last_message_age_s` |
-//! | `GET /api/live` | WebSocket: each robot's live images (a little-endian u32 robot index, then the robot's own message), `{"type":"robots","robots":[...]}` as above when anything changes and every 0.5 s, `{"type":"event","robot":N,...}` |
+//! | `GET /api/live` | WebSocket: each robot's live images (a little-endian u32 robot index, then the robot's own message), each acknowledged by the viewer with `{"type":"ack"}` once drawn ([`IMAGES_IN_FLIGHT_PER_ROBOT`]), `{"type":"robots","robots":[...]}` as above when anything changes and every 0.5 s, `{"type":"event","robot":N,...}` |
 //! | `POST /api/robots/N/arm`, `.../stop`, `.../estop`, `.../start-pixel` | relayed to robot `N` (from 0, in the order of `--robot`); its answer with `robot` added, or 502 when it is down or refused the token |
 //!
 //! Every route but the page needs the station's own token, checked and
 //! its failures slowed down as a robot's are. Nothing waits on anything
 //! else: each robot has its thread and one slot for its latest image;
-//! each viewer takes the newest image of each robot when it is ready for
-//! one and is dropped when a write waits [`crate::ws::WRITE_TIMEOUT`]; a
+//! each viewer takes the newest image of each robot when it has drawn the
+//! ones before (its acknowledgements) and is dropped when a write waits [`crate::ws::WRITE_TIMEOUT`]; a
 //! command waits only for its own robot.
 
 use std::net::{SocketAddr, TcpStream};
@@ -43,6 +43,11 @@ const PAGE: &str = include_str!("station.html");
 const NEWS_WAIT: Duration = Duration::from_millis(40);
 /// How long a read of a viewer's socket waits.
 const READ_WAIT: Duration = Duration::from_millis(2);
+/// Images a viewer may have unacknowledged, per robot: beyond, it gets no
+/// more until it acknowledges one (`{"type":"ack"}`, once drawn). A
+/// socket's buffers hold seconds of images; without this a browser that
+/// draws slowly would be shown them late rather than fewer of them.
+pub const IMAGES_IN_FLIGHT_PER_ROBOT: usize = 2;
 
 /// How to serve the station.
 #[derive(Debug, Clone)]
@@ -305,6 +310,11 @@ fn serve(socket: &mut WebSocket<Stream>, shared: &Shared) -> Result<(), Ended> {
     let mut seen_status = u64::MAX;
     let mut last_robots: Option<Instant> = None;
     let mut bad = 0u32;
+    let window = IMAGES_IN_FLIGHT_PER_ROBOT * robots.len();
+    let mut in_flight = 0usize;
+    // Which robot's image goes first this time round: each in turn, so
+    // that a full window favours none.
+    let mut first = 0usize;
     let send = |socket: &mut WebSocket<Stream>, message: Message| socket.send(message).map_err(|_| Ended);
     while !shared.shutdown.load(Ordering::SeqCst) {
         seen_change = shared.changes.wait(seen_change, NEWS_WAIT);
@@ -316,7 +326,9 @@ fn serve(socket: &mut WebSocket<Stream>, shared: &Shared) -> Result<(), Ended> {
             send(socket, Message::text(value.to_string()))?;
             last_robots = Some(Instant::now());
         }
-        for (index, robot) in robots.iter().enumerate() {
+        first = (first + 1) % robots.len();
+        for index in (0..robots.len()).map(|k| (first + k) % robots.len()) {
+            let robot = &robots[index];
             let (events, count) = robot.events_since(seen_events[index]);
             seen_events[index] = count;
             for mut event in events {
@@ -325,21 +337,33 @@ fn serve(socket: &mut WebSocket<Stream>, shared: &Shared) -> Result<(), Ended> {
                     send(socket, Message::text(event.to_string()))?;
                 }
             }
+            if in_flight >= window {
+                continue;
+            }
             if let Some(image) = robot.image_after(seen_images[index]) {
                 seen_images[index] = image.seq;
+                in_flight += 1;
                 send(socket, Message::Binary(image.message))?;
             }
         }
         match socket.read() {
             Ok(Message::Text(text)) => {
                 let reply = match serde_json::from_str::<serde_json::Value>(&text) {
-                    Ok(v) if v["type"] == "ping" => serde_json::json!({"type": "pong"}),
+                    Ok(v) if v["type"] == "ack" => {
+                        in_flight = in_flight.saturating_sub(1);
+                        None
+                    }
+                    Ok(v) if v["type"] == "ping" => Some(serde_json::json!({"type": "pong"})),
                     _ => {
                         bad += 1;
-                        serde_json::json!({"type": "error", "message": "only {\"type\":\"ping\"} is read here; commands go to POST /api/robots/N/..."})
+                        Some(
+                            serde_json::json!({"type": "error", "message": "only {\"type\":\"ack\"} and {\"type\":\"ping\"} are read here; commands go to POST /api/robots/N/..."}),
+                        )
                     }
                 };
-                send(socket, Message::text(reply.to_string()))?;
+                if let Some(reply) = reply {
+                    send(socket, Message::text(reply.to_string()))?;
+                }
             }
             Ok(Message::Binary(_)) => bad += 1,
             Ok(Message::Close(_)) => return Err(Ended),

@@ -110,6 +110,7 @@ fn the_station_shows_each_robot_and_stops_only_the_one_asked() {
                     assert_eq!(&data[8 + n..10 + n], &[0xFF, 0xD8], "a JPEG follows");
                     assert!(index < 2, "an image from robot {index}, which has no run");
                     frames[index].push(meta["frame"].as_u64().unwrap());
+                    socket.send(Message::text(r#"{"type":"ack"}"#)).unwrap();
                 }
                 Message::Text(text) => {
                     let value: Value = serde_json::from_str(&text).unwrap();
@@ -126,6 +127,27 @@ fn the_station_shows_each_robot_and_stops_only_the_one_asked() {
         }
         assert!(views >= 1, "no robots message");
         drop(stalled);
+
+        // A viewer that reads but never acknowledges gets its window of
+        // images and no more, and still the robots' news.
+        let mut silent = viewer(addr, STATION);
+        silent
+            .get_mut()
+            .set_read_timeout(Some(Duration::from_millis(100)))
+            .unwrap();
+        let (mut images, mut news) = (0, 0);
+        let start = Instant::now();
+        while start.elapsed() < Duration::from_millis(1500) {
+            match silent.read() {
+                Ok(Message::Binary(_)) => images += 1,
+                Ok(Message::Text(_)) => news += 1,
+                _ => {}
+            }
+        }
+        let window = live::station::IMAGES_IN_FLIGHT_PER_ROBOT * 4;
+        assert_eq!(images, window, "images without acknowledgement");
+        assert!(news >= 2, "{news} news in 1.5 s");
+        drop(silent);
 
         // What a robot would refuse is refused here; robots away say why.
         let post = |path: &str, token: Option<&str>, body: &str| http(addr, "POST", path, token, body);
