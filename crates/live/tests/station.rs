@@ -51,11 +51,7 @@ fn the_station_shows_each_robot_and_stops_only_the_one_asked() {
     let (a, link_a) = common::station(ROBOT_A, Some(&dir_a), |_| {});
     let (b, link_b) = common::station(ROBOT_B, Some(&dir_b), |_| {});
     let (c, _link_c) = common::station(ROBOT_C, None, |_| {});
-    // A port nobody listens on: a robot switched off.
-    let dead = std::net::TcpListener::bind("127.0.0.1:0")
-        .unwrap()
-        .local_addr()
-        .unwrap();
+    let dead = common::nobody_there();
     let robots = vec![
         common::robot_spec(&dir, "a.token", a.addr(), ROBOT_A),
         common::robot_spec(&dir, "b.token", b.addr(), ROBOT_B),

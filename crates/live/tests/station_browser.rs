@@ -36,10 +36,7 @@ fn the_station_page_shows_both_robots_live_and_stops_the_one_clicked() {
     }
     let (a, link_a) = common::station(ROBOT_A, Some(&dir_a), |_| {});
     let (b, link_b) = common::station(ROBOT_B, Some(&dir_b), |_| {});
-    let dead = std::net::TcpListener::bind("127.0.0.1:0")
-        .unwrap()
-        .local_addr()
-        .unwrap();
+    let dead = common::nobody_there();
     let robots = vec![
         common::robot_spec(&dir, "a.token", a.addr(), ROBOT_A),
         common::robot_spec(&dir, "b.token", b.addr(), ROBOT_B),

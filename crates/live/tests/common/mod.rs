@@ -236,3 +236,11 @@ pub fn lab_station(token: &str, robots: Vec<RobotSpec>) -> Station {
     );
     Station::start(options).expect("the station starts")
 }
+
+/// A loopback address nobody listens on: a robot switched off.
+pub fn nobody_there() -> SocketAddr {
+    std::net::TcpListener::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+}
