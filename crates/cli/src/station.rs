@@ -22,8 +22,8 @@ pub struct Args {
     robots: Vec<String>,
     /// Where the station serves its page: PORT, HOST or HOST:PORT (alone:
     /// 127.0.0.1:8081, this machine only; 0.0.0.0:8081 for every network).
-    #[arg(long, value_name = "ADDR", default_value = "")]
-    listen: String,
+    #[arg(long, value_name = "ADDR")]
+    listen: Option<String>,
     /// The station's own token, for its page: read from FILE, or made and
     /// written there (mode 0600). Without it, a token for this session only.
     #[arg(long, value_name = "FILE")]
@@ -48,7 +48,11 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         .iter()
         .map(|text| live::robot_link::RobotSpec::parse(text))
         .collect::<Result<Vec<_>, _>>()?;
-    let addr = live::parse_addr_with(&args.listen, "--listen", live::DEFAULT_STATION_PORT)?;
+    let addr = live::parse_addr_with(
+        args.listen.as_deref().unwrap_or_default(),
+        "--listen",
+        live::DEFAULT_STATION_PORT,
+    )?;
     let (token, made) = match &args.token_file {
         Some(path) => live::Token::from_file(path)?,
         None => (live::Token::generate()?, true),
