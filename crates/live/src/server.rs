@@ -229,7 +229,7 @@ impl Drop for LiveServer {
 
 /// A listener on `addr`, polled (so that shutting down needs no
 /// connection to wake it), and the address it got.
-fn listen(addr: SocketAddr) -> Result<(TcpListener, SocketAddr), LiveError> {
+pub(crate) fn listen(addr: SocketAddr) -> Result<(TcpListener, SocketAddr), LiveError> {
     let refuse = |source| LiveError::Bind {
         addr: addr.to_string(),
         source,
@@ -241,13 +241,31 @@ fn listen(addr: SocketAddr) -> Result<(TcpListener, SocketAddr), LiveError> {
 }
 
 fn accept(listener: &TcpListener, shared: &Arc<Shared>, door: Door) {
-    while !shared.shutdown.load(Ordering::SeqCst) {
+    let serving = Arc::clone(shared);
+    accept_each(
+        listener,
+        &shared.shutdown,
+        "live-connection",
+        move |stream, peer| connection(stream, peer, &serving, door),
+    );
+}
+
+/// Takes each connection to `listener` (polled) into a thread of its own
+/// named `thread_name`, where `serve` answers it, until `shutdown` (the
+/// lab's station's connections too: `crate::station`).
+pub(crate) fn accept_each(
+    listener: &TcpListener,
+    shutdown: &AtomicBool,
+    thread_name: &str,
+    serve: impl Fn(TcpStream, SocketAddr) + Clone + Send + 'static,
+) {
+    while !shutdown.load(Ordering::SeqCst) {
         match listener.accept() {
             Ok((stream, peer)) => {
-                let shared = Arc::clone(shared);
+                let serve = serve.clone();
                 let spawned = std::thread::Builder::new()
-                    .name("live-connection".into())
-                    .spawn(move || connection(stream, peer, &shared, door));
+                    .name(thread_name.into())
+                    .spawn(move || serve(stream, peer));
                 // Out of threads: the connection is dropped, the server goes on.
                 drop(spawned);
             }
@@ -259,7 +277,7 @@ fn accept(listener: &TcpListener, shared: &Arc<Shared>, door: Door) {
 }
 
 /// Counts a connection while it lives.
-struct Slot<'a>(&'a AtomicUsize);
+pub(crate) struct Slot<'a>(pub(crate) &'a AtomicUsize);
 
 impl Drop for Slot<'_> {
     fn drop(&mut self) {
@@ -267,20 +285,26 @@ impl Drop for Slot<'_> {
     }
 }
 
-fn connection(tcp: TcpStream, peer: SocketAddr, shared: &Shared, door: Door) {
-    let _slot = Slot(&shared.connections);
-    let busy = shared.connections.fetch_add(1, Ordering::SeqCst) >= shared.max_connections;
+/// A new connection's first steps (the lab's station's too): blocking with
+/// [`REQUEST_TIMEOUT`], TLS where `tls` is given, 503 when `busy`, then its
+/// request read, a malformed one answered with why. The stream and the
+/// request, or `None` where the connection ended there.
+pub(crate) fn first_request(
+    tcp: TcpStream,
+    tls: Option<&Arc<rustls::ServerConfig>>,
+    busy: bool,
+) -> Option<(Stream, Request)> {
     if tcp.set_nonblocking(false).is_err()
         || tcp.set_read_timeout(Some(REQUEST_TIMEOUT)).is_err()
         || tcp.set_write_timeout(Some(REQUEST_TIMEOUT)).is_err()
     {
-        return;
+        return None;
     }
     let _ = tcp.set_nodelay(true);
-    let mut stream = match &shared.tls {
+    let mut stream = match tls {
         Some(config) => match rustls::ServerConnection::new(Arc::clone(config)) {
             Ok(tls) => Stream::Tls(Box::new(rustls::StreamOwned::new(tls, tcp))),
-            Err(_) => return,
+            Err(_) => return None,
         },
         None => Stream::Plain(tcp),
     };
@@ -288,15 +312,23 @@ fn connection(tcp: TcpStream, peer: SocketAddr, shared: &Shared, door: Door) {
         let _ = Response::error(503, "too many connections; try again shortly")
             .with("Retry-After", "2")
             .write_to(&mut stream);
-        return;
+        return None;
     }
-    let request = match read_request(&mut stream) {
-        Ok(Some(request)) => request,
-        Ok(None) => return,
+    match read_request(&mut stream) {
+        Ok(Some(request)) => Some((stream, request)),
+        Ok(None) => None,
         Err(refusal) => {
             let _ = Response::error(refusal.status, &refusal.message).write_to(&mut stream);
-            return;
+            None
         }
+    }
+}
+
+fn connection(tcp: TcpStream, peer: SocketAddr, shared: &Shared, door: Door) {
+    let _slot = Slot(&shared.connections);
+    let busy = shared.connections.fetch_add(1, Ordering::SeqCst) >= shared.max_connections;
+    let Some((mut stream, request)) = first_request(tcp, shared.tls.as_ref(), busy) else {
+        return;
     };
     if door == Door::Foxglove {
         foxglove(stream, &request, peer, shared);
@@ -350,7 +382,18 @@ fn foxglove(mut stream: Stream, request: &Request, peer: SocketAddr, shared: &Sh
 /// can set neither, the query's `token`); the refusal (401, or 429 for an
 /// address locked out) otherwise.
 fn authorise(request: &Request, ip: IpAddr, shared: &Shared) -> Result<(), Response> {
-    if let Some(wait) = shared.throttle.locked(ip) {
+    check_token(request, ip, &shared.token, &shared.throttle)
+}
+
+/// [`authorise`] against `token`, failures counted in `throttle` (the
+/// station's page checks its own token so: `crate::station`).
+pub(crate) fn check_token(
+    request: &Request,
+    ip: IpAddr,
+    token: &Token,
+    throttle: &Throttle,
+) -> Result<(), Response> {
+    if let Some(wait) = throttle.locked(ip) {
         let seconds = wait.as_secs_f64().ceil().max(1.0) as u64;
         return Err(Response::error(
             429,
@@ -370,12 +413,12 @@ fn authorise(request: &Request, ip: IpAddr, shared: &Shared) -> Result<(), Respo
                 .flatten()
         });
     match given {
-        Some(token) if shared.token.matches(token) => {
-            shared.throttle.succeeded(ip);
+        Some(given) if token.matches(given) => {
+            throttle.succeeded(ip);
             Ok(())
         }
         given => {
-            shared.throttle.failed(ip);
+            throttle.failed(ip);
             let message = if given.is_some() {
                 "wrong token"
             } else {
@@ -390,18 +433,7 @@ fn route(request: &Request, peer: SocketAddr, shared: &Shared) -> Response {
     let method = request.method.as_str();
     let path = request.path.as_str();
     if path == "/" || path == "/index.html" {
-        if method != "GET" && method != "HEAD" {
-            return Response::error(405, "the page is read with GET").with("Allow", "GET");
-        }
-        return Response {
-            status: 200,
-            headers: vec![
-                ("Content-Type", "text/html; charset=utf-8".into()),
-                ("Content-Security-Policy", PAGE_POLICY.into()),
-                ("Referrer-Policy", "no-referrer".into()),
-            ],
-            body: PAGE.as_bytes().to_vec(),
-        };
+        return page_response(method, PAGE);
     }
     if !path.starts_with("/api/") {
         return Response::error(404, &format!("nothing at {path}"));
@@ -435,6 +467,23 @@ fn route(request: &Request, peer: SocketAddr, shared: &Shared) -> Response {
     }
 }
 
+/// The answer to `method` on a self-contained `page` (this one's, the lab
+/// station's): GET or HEAD, loading nothing from elsewhere.
+pub(crate) fn page_response(method: &str, page: &'static str) -> Response {
+    if method != "GET" && method != "HEAD" {
+        return Response::error(405, "the page is read with GET").with("Allow", "GET");
+    }
+    Response {
+        status: 200,
+        headers: vec![
+            ("Content-Type", "text/html; charset=utf-8".into()),
+            ("Content-Security-Policy", PAGE_POLICY.into()),
+            ("Referrer-Policy", "no-referrer".into()),
+        ],
+        body: page.as_bytes().to_vec(),
+    }
+}
+
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct NoFields {}
@@ -447,7 +496,7 @@ struct Pixel {
 }
 
 /// The command a route and its body ask for, or why the body is refused.
-fn command_of(path: &str, body: &[u8]) -> Result<Command, String> {
+pub(crate) fn command_of(path: &str, body: &[u8]) -> Result<Command, String> {
     let blank = body.iter().all(u8::is_ascii_whitespace);
     let refused = |e: serde_json::Error| format!("the body of {path}: {e}");
     let simple = |command: Command| {
