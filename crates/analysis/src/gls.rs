@@ -57,7 +57,15 @@ pub struct GlsFit {
     /// The whitened residual sum of squares over its degrees of freedom
     /// (near 1 when the model and its covariance describe the data).
     pub reduced_chi2: f64,
+    /// The chance of a whitened residual at least that large were the walk
+    /// the fitted power law: `P(chi^2_dof > reduced_chi2 * dof)`, `dof` the
+    /// lags less 3 (tiny: the MSD is not one power law over the lags).
+    pub p_value: f64,
 }
+
+/// The largest reduced chi-square of a fit [`fit_gls`] returns: the model
+/// off by about three of its standard errors at every lag.
+pub const MAX_REDUCED_CHI2: f64 = 10.0;
 
 /// Fits `offset + K t^gamma` to the ensemble mean of `inputs`' TAMSD at
 /// log-spaced lags from `range.0` to `range.1` steps of `dt_s` seconds.
@@ -170,13 +178,33 @@ pub fn fit_gls(inputs: &[GlsInput], range: (usize, usize), dt_s: f64) -> Result<
             theta.gamma, range.0, range.1
         )));
     }
+    let dof = (lags.len() - 3) as f64;
+    let p_value = crate::special::chi2_sf(fit.chi2, dof);
+    // A fit that misses the data by several of its own standard errors is
+    // no estimate, however narrow its interval: a persistent walk's
+    // crossover (ballistic, then bending) fitted over lags 1..900 came out
+    // gamma 0.07 +- 0.04, its offset a hundred times the MSD at one step,
+    // its reduced chi-square 3000. The p-value alone is too strict a test:
+    // the covariance is Gaussian and to first order in the logarithm, and
+    // refused 1 % of Brownian walks of 10^4 points at p < 0.001.
+    if fit.chi2 / dof > MAX_REDUCED_CHI2 {
+        return Err(degenerate(&format!(
+            "one power law does not describe the MSD over lags {}..{} steps (reduced chi-square {:.0}, \
+             p = {p_value:.1e}: a crossover, such as a persistent walk's from ballistic to diffusive); \
+             give a --lag-range within one regime",
+            range.0,
+            range.1,
+            fit.chi2 / dof
+        )));
+    }
     Ok(GlsFit {
         gamma: theta.gamma,
         gamma_stderr: fit.cov[2][2].max(0.0).sqrt(),
         prefactor: theta.prefactor,
         offset_m2: theta.offset,
         offset_stderr_m2: fit.cov[0][0].max(0.0).sqrt() * y[0],
-        reduced_chi2: fit.chi2 / (lags.len() - 3) as f64,
+        reduced_chi2: fit.chi2 / dof,
+        p_value,
         lags,
         iterations,
     })
