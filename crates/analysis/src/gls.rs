@@ -184,9 +184,11 @@ pub fn fit_gls(inputs: &[GlsInput], range: (usize, usize), dt_s: f64) -> Result<
     // no estimate, however narrow its interval: a persistent walk's
     // crossover (ballistic, then bending) fitted over lags 1..900 came out
     // gamma 0.07 +- 0.04, its offset a hundred times the MSD at one step,
-    // its reduced chi-square 3000. The p-value alone is too strict a test:
-    // the covariance is Gaussian and to first order in the logarithm, and
-    // refused 1 % of Brownian walks of 10^4 points at p < 0.001.
+    // its reduced chi-square 3000. The p-value is too strict a test (the
+    // covariance is Gaussian and first-order in the logarithm): refusing
+    // p < 0.001 (with negative offsets over half the first lag's MSD) sent
+    // enough of 30 Brownian walks of 10^4 points to OLS to
+    // raise GLS's spread over them from 0.016 to 0.027.
     if fit.chi2 / dof > MAX_REDUCED_CHI2 {
         return Err(degenerate(&format!(
             "one power law does not describe the MSD over lags {}..{} steps (reduced chi-square {:.0}, \
