@@ -3,7 +3,7 @@
 //! (`analysis::groups`): every scalar statistic per group with its interval,
 //! permutation tests over the runs, Kolmogorov-Smirnov and Watson's U^2 on
 //! the pooled speeds and turns, gamma's z-test; `comparison.json`, the
-//! overlaid MSD curves and turn histograms.
+//! overlaid MSD curves and turn histograms, the runs on the ground.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -131,6 +131,18 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             ensembles.iter().map(|r| r.turn_angles.histogram()).collect();
         let overlay: Vec<(&str, &analysis::turns::Histogram)> = labels.iter().copied().zip(&hists).collect();
         plot::turn_histograms_overlaid(&args.out.join("turn_angles"), &overlay)?;
+        // The runs on the ground, each labelled by its group: RO against
+        // MVO of one run is the paper's figure of the ant's two tracks.
+        let names: Vec<String> = loaded
+            .iter()
+            .flat_map(|(label, trajs)| trajs.iter().map(move |t| format!("{label}: {}", t.name)))
+            .collect();
+        let tracks: Vec<(&str, &[[f64; 2]])> = names
+            .iter()
+            .zip(loaded.iter().flat_map(|(_, trajs)| trajs))
+            .map(|(n, t)| (n.as_str(), t.xy_m.as_slice()))
+            .collect();
+        plot::trajectories(&args.out.join("trajectories"), "the runs on the ground", &tracks)?;
     }
     for g in &comparison.groups {
         println!(

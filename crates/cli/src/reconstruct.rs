@@ -29,7 +29,9 @@ pub struct Args {
     #[arg(long, short = 'o', value_name = "DIR")]
     out: PathBuf,
     /// Camera trajectory that places the walker: wheel odometry, visual odometry, or both fused.
-    /// (Default: fused, or the --config file's `camera`.)
+    /// (Default: fused, or the --config file's `camera`.) `all`: the default's files, and the
+    /// walker under each of the three in trajectory_ro.csv, trajectory_mvo.csv and
+    /// trajectory_fused.csv (for `walkertrack compare`).
     #[arg(long, value_enum)]
     camera: Option<Camera>,
     /// CSV `frame,u,v` (or `frame,absent`) of hand corrections, applied on top of detection.
@@ -131,6 +133,7 @@ enum Camera {
     Ro,
     Mvo,
     Fused,
+    All,
 }
 
 /// What every run of a command shares: read and checked once.
@@ -228,10 +231,11 @@ fn settings(args: &Args) -> anyhow::Result<Settings> {
         .as_deref()
         .map(reconstruct::reference::load)
         .transpose()?;
-    let camera = args.camera.map(|camera| match camera {
-        Camera::Ro => CameraSource::Ro,
-        Camera::Mvo => CameraSource::Mvo,
-        Camera::Fused => CameraSource::Fused,
+    let camera = args.camera.and_then(|camera| match camera {
+        Camera::Ro => Some(CameraSource::Ro),
+        Camera::Mvo => Some(CameraSource::Mvo),
+        Camera::Fused => Some(CameraSource::Fused),
+        Camera::All => None,
     });
     let mut params = match &args.config {
         Some(path) => ReconstructParams::load(path)?,
@@ -395,6 +399,9 @@ fn reconstruct_one(args: &Args, settings: &Settings, one: &One) -> anyhow::Resul
         }
         reconstruction.summary.reference = Some(errors);
     }
+    if matches!(args.camera, Some(Camera::All)) {
+        reconstruction.summary.walker_by_camera = output::write_by_source(&reconstruction, one.out)?;
+    }
     output::write_all(&reconstruction, one.out, "walker")?;
     if args.yupi_csv {
         output::write_yupi_csv(&reconstruction, one.out, "walker")?;
@@ -436,6 +443,14 @@ fn reconstruct_one(args: &Args, settings: &Settings, one: &One) -> anyhow::Resul
             drift(&s.camera_ro),
             drift(&s.camera_mvo),
             drift(&s.camera_fused)
+        ));
+    }
+    if let Some(w) = &s.walker_by_camera {
+        say(&format!(
+            "walker under each camera (trajectory_ro.csv, _mvo, _fused): RO {:.2} mm, MVO {:.2} mm, fused {:.2} mm RMS",
+            w.ro.ate_m * 1e3,
+            w.mvo.ate_m * 1e3,
+            w.fused.ate_m * 1e3
         ));
     }
     if !s.doubtful.is_empty() {

@@ -75,9 +75,30 @@ pub fn camera_errors(pairs: &[(Pose2, Pose2)]) -> CameraErrors {
 /// Errors of the reconstructed walker against the truth, over the frames
 /// that have both; `None` if none has.
 pub fn walker_errors(results: &[FrameResult]) -> Option<WalkerErrors> {
-    let errors: Vec<f64> = results
+    let estimate: Vec<Option<Vec2>> = results.iter().map(|r| r.measured.walker_m).collect();
+    let truth: Vec<Option<Vec2>> = results.iter().map(|r| r.truth.walker_m).collect();
+    position_errors(&estimate, &truth)
+}
+
+/// The walker under each camera source against the truth (`reconstruct
+/// --camera all`, `reconstruction.json`'s `walker_by_camera`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct WalkerBySource {
+    /// Placed with the wheel odometry's camera trajectory.
+    pub ro: WalkerErrors,
+    /// Placed with the visual odometry's.
+    pub mvo: WalkerErrors,
+    /// Placed with the fused one.
+    pub fused: WalkerErrors,
+}
+
+/// Errors of `estimate` against `truth`, frame by frame, over the frames
+/// that have both; `None` where none has.
+pub fn position_errors(estimate: &[Option<Vec2>], truth: &[Option<Vec2>]) -> Option<WalkerErrors> {
+    let errors: Vec<f64> = estimate
         .iter()
-        .filter_map(|r| Some(r.measured.walker_m?.distance(r.truth.walker_m?)))
+        .zip(truth)
+        .filter_map(|(e, t)| Some(e.as_ref()?.distance(*t.as_ref()?)))
         .collect();
     let final_error_m = *errors.last()?;
     Some(WalkerErrors {

@@ -1,6 +1,8 @@
 //! The reconstruction's files: `trajectory.csv`, `trajectory.json` (yupi's
 //! JSON), `trajectory.npz` (numpy's), `camera.csv` and
-//! `reconstruction.json`; on request `trajectory_yupi.csv` (yupi's CSV).
+//! `reconstruction.json`; on request `trajectory_yupi.csv` (yupi's CSV) and
+//! the walker under each camera source (`trajectory_ro.csv`,
+//! `trajectory_mvo.csv`, `trajectory_fused.csv`).
 //!
 //! The walker's files have one row (point, element) per frame, on the
 //! frame grid as TRex and idtracker.ai users expect: a missing or absent
@@ -11,7 +13,7 @@
 
 use std::path::Path;
 
-use crate::pipeline::{Reconstruction, WalkerFlag};
+use crate::pipeline::{chosen_camera, walker_on_ground, CameraSource, Reconstruction, WalkerFlag};
 use crate::reason::Reason;
 use crate::ReconstructError;
 
@@ -217,6 +219,84 @@ pub fn write_all(reconstruction: &Reconstruction, dir: &Path, id: &str) -> Resul
     write_file(dir, CAMERA_CSV, &camera_csv(reconstruction)?)?;
     let summary = serde_json::to_string_pretty(&reconstruction.summary).unwrap_or_default();
     write_file(dir, SUMMARY_JSON, &format!("{summary}\n"))
+}
+
+/// The walker's trajectory under one camera source, written by
+/// [`write_by_source`] (`reconstruct --camera all`): `trajectory_ro.csv`,
+/// `trajectory_mvo.csv`, `trajectory_fused.csv`.
+pub fn source_trajectory_file(source: CameraSource) -> String {
+    format!("trajectory_{}.csv", source.name())
+}
+
+/// The walker on the ground with `source`'s camera trajectory, per frame,
+/// on the frames the reconstruction placed it on (`None` elsewhere): what
+/// the reconstruction gives with `camera = source` (the same composition,
+/// RO falling back to the fused pose before its first encoder reading).
+pub fn walker_by_source(
+    reconstruction: &Reconstruction,
+    source: CameraSource,
+) -> Vec<Option<geometry::Vec2>> {
+    let frames = &reconstruction.frames;
+    let poses: Vec<geometry::Pose2> = frames.iter().map(|r| chosen_camera(r, source)).collect();
+    let pixels: Vec<Option<geometry::Vec2>> = frames
+        .iter()
+        .map(|r| r.measured.walker_px.filter(|_| r.measured.walker_m.is_some()))
+        .collect();
+    walker_on_ground(&reconstruction.camera_model, &poses, &pixels)
+}
+
+/// One row per frame of the walker placed with `source`: `t,x,y` (empty
+/// where it has no position), `frame`, `flag`, `confidence`, as the first
+/// columns of `trajectory.csv` (what `analyze` and `compare` read).
+pub fn source_trajectory_csv(
+    reconstruction: &Reconstruction,
+    source: CameraSource,
+) -> Result<String, ReconstructError> {
+    let mut writer = trajectory::CsvWriter::new(["frame", "flag", "confidence"])?;
+    for (r, p) in reconstruction
+        .frames
+        .iter()
+        .zip(walker_by_source(reconstruction, source))
+    {
+        writer.frame(
+            r.time_s,
+            p.map(|p| [p.x, p.y]),
+            [
+                &r.frame.to_string(),
+                flag_name(r.judged.flag),
+                &format!("{:.3}", r.judged.confidence),
+            ],
+        )?;
+    }
+    Ok(writer.finish()?)
+}
+
+/// Writes the walker under each camera source into `dir`, each its own
+/// file ([`source_trajectory_file`]), so that `walkertrack compare` can set
+/// RO against MVO as the paper does (its Figs. of the ant and the isopod);
+/// returns their errors against the truth where the recording has it (for
+/// `Summary::walker_by_camera`).
+pub fn write_by_source(
+    reconstruction: &Reconstruction,
+    dir: &Path,
+) -> Result<Option<crate::metrics::WalkerBySource>, ReconstructError> {
+    let truth: Vec<Option<geometry::Vec2>> = reconstruction.frames.iter().map(|r| r.truth.walker_m).collect();
+    let mut errors = vec![];
+    for source in [CameraSource::Ro, CameraSource::Mvo, CameraSource::Fused] {
+        write_file(
+            dir,
+            &source_trajectory_file(source),
+            &source_trajectory_csv(reconstruction, source)?,
+        )?;
+        errors.push(crate::metrics::position_errors(
+            &walker_by_source(reconstruction, source),
+            &truth,
+        ));
+    }
+    Ok(match errors[..] {
+        [Some(ro), Some(mvo), Some(fused)] => Some(crate::metrics::WalkerBySource { ro, mvo, fused }),
+        _ => None,
+    })
 }
 
 /// Writes `trajectory_yupi.csv` into `dir`: yupi's CSV (`CSVSerializer`),

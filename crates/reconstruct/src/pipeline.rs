@@ -202,6 +202,10 @@ pub struct Summary {
     /// The errors at surveyed reference points (`--reference`), when given.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub reference: Option<crate::reference::ReferenceErrors>,
+    /// `reconstruct --camera all` on a recording with truth: the walker
+    /// against it under each camera source (`output::write_by_source`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub walker_by_camera: Option<crate::metrics::WalkerBySource>,
     /// The run's set-up as its recording's metadata says it
     /// (`recording::RunMetadata::setup`: the source, how the run started,
     /// the `[experiment]` record, the PID gains, the tracker's settings with
@@ -952,6 +956,7 @@ fn summarise(results: &[FrameResult], camera: CameraSource) -> Summary {
         walker_length_px: 0.0,
         seed_frame: 0,
         reference: None,
+        walker_by_camera: None,
         run: None,
     }
 }
