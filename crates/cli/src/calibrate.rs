@@ -8,6 +8,9 @@
 //! * `scale`: metres per pixel from a checkerboard image or a ruler.
 //! * `offset`: the camera offset w and yaw from a folder of frames taken
 //!   while turning in place, with the heading of each.
+//! * `drives`: the wheel radius, separation and latency from `walkertrack
+//!   drive`'s recordings, written into a new robot.toml
+//!   (`crate::calibrate_drives`).
 
 use std::path::{Path, PathBuf};
 
@@ -29,6 +32,8 @@ pub struct Args {
 
 #[derive(clap::Subcommand)]
 enum What {
+    /// From `walkertrack drive` recordings: wheel radius, separation, latency, written into a new robot.toml.
+    Drives(crate::calibrate_drives::Args),
     /// Wheel radius: drive straight, measure the distance, give both wheels' ticks.
     Radius {
         /// Distance driven, metres (tape measure, start to end mark).
@@ -189,6 +194,7 @@ fn read_first_frame(dir: &Path) -> anyhow::Result<Frame> {
 
 pub fn run(args: &Args) -> anyhow::Result<()> {
     match &args.what {
+        What::Drives(args) => return crate::calibrate_drives::run(args),
         What::Radius {
             distance,
             distance_sigma,

@@ -4,10 +4,13 @@
 mod analyze;
 mod batch;
 mod calibrate;
+mod calibrate_drives;
 mod compare;
 mod demo;
+mod drive;
 mod grammar;
 mod inspect;
+mod keyboard;
 mod lcd;
 mod limits;
 mod loop_args;
@@ -75,6 +78,8 @@ enum Command {
     Replay(replay::Args),
     /// The real-time loop on the robot (or, with --hil, with the firmware in simavr), recorded.
     Robot(robot::Args),
+    /// Move the robot on command, recorded: the calibration routines, or by hand (keyboard, script, the page).
+    Drive(drive::Args),
     /// Measure the robot: wheel radius and separation, UMBmark, metres per pixel, camera offset.
     Calibrate(calibrate::Args),
     /// Render frames of a simulated scenario, the robot driven open loop, with ground truth.
@@ -155,6 +160,7 @@ fn main() -> ExitCode {
         Command::Recover(args) => recover::run(&args),
         Command::Replay(args) => replay::run(&args),
         Command::Robot(args) => robot::run(&args),
+        Command::Drive(args) => drive::run(&args),
         Command::Calibrate(args) => calibrate::run(&args),
         Command::Analyze(args) => analyze::run(&args),
         Command::Compare(args) => compare::run(&args),

@@ -212,7 +212,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
 /// The firmware harness and image for --hil, and a refusal that says where
 /// they were looked for: the path compiled in is only the source tree's,
 /// which an installed binary may not have.
-fn hil_paths(dir: Option<&std::path::Path>) -> anyhow::Result<(PathBuf, PathBuf)> {
+pub(crate) fn hil_paths(dir: Option<&std::path::Path>) -> anyhow::Result<(PathBuf, PathBuf)> {
     let in_dir = |d: &std::path::Path| (d.join("harness"), d.join("walkertrack.elf"));
     let env_set = std::env::var_os("WALKERTRACK_HARNESS").is_some();
     let mut tried: Vec<(PathBuf, PathBuf)> = match dir {

@@ -48,6 +48,16 @@ impl ServeArgs {
     /// The link and the station serving it, when `--serve` was given.
     /// `out` is the run's folder (its free space and recording shown).
     pub fn start(&self, out: &Path) -> anyhow::Result<Option<(LiveLink, Station)>> {
+        self.start_with_drive(out, None)
+    }
+
+    /// As [`ServeArgs::start`], the page's drive commands (`POST
+    /// /api/drive`) sent to `drive` when there is one.
+    pub fn start_with_drive(
+        &self,
+        out: &Path,
+        drive: Option<std::sync::mpsc::Sender<experiment::drive::DriveCommand>>,
+    ) -> anyhow::Result<Option<(LiveLink, Station)>> {
         let Some(addr) = &self.serve else {
             return Ok(None);
         };
@@ -74,6 +84,7 @@ impl ServeArgs {
             .as_deref()
             .map(|text| live::parse_addr_with(text, "--foxglove", live::foxglove::DEFAULT_PORT))
             .transpose()?;
+        options.drive = drive;
         options.hub.out_dir = Some(out.to_path_buf());
         options.hub.recording = Some(out.join(experiment::RECORDING_FILE));
         let (link, end) = experiment::live::link();

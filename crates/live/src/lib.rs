@@ -13,6 +13,7 @@
 //! (`foxglove`, `--foxglove`).
 
 pub mod auth;
+pub mod drive;
 mod error;
 pub mod foxglove;
 pub mod http;

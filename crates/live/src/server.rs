@@ -11,6 +11,7 @@
 //! | `GET /api/live` | the WebSocket (`ws`) |
 //! | `POST /api/arm`, `/api/stop`, `/api/estop` | commands; body empty or `{}` |
 //! | `POST /api/start-pixel` | `{"u": .., "v": ..}`, pixels of the frame |
+//! | `GET /drive`, `POST /api/drive` | a drive's page and its commands (`crate::drive`) |
 //!
 //! Every route but the page needs the token; a command is answered once
 //! the loop has taken it (200 with what it did, 409 with why not), or 202
@@ -59,6 +60,8 @@ pub struct ServeOptions {
     pub max_connections: usize,
     /// Where to serve the Foxglove WebSocket protocol too, if anywhere.
     pub foxglove: Option<SocketAddr>,
+    /// Where `POST /api/drive`'s commands go, in a drive (`crate::drive`).
+    pub drive: Option<mpsc::Sender<experiment::drive::DriveCommand>>,
 }
 
 impl ServeOptions {
@@ -71,6 +74,7 @@ impl ServeOptions {
             hub: HubOptions::default(),
             max_connections: 64,
             foxglove: None,
+            drive: None,
         }
     }
 }
@@ -125,6 +129,7 @@ struct Shared {
     tls: Option<Arc<rustls::ServerConfig>>,
     /// Names this server's life to Foxglove clients (`serverInfo`'s `sessionId`).
     session_id: String,
+    drive: Option<crate::drive::DriveInput>,
 }
 
 /// Which of the server's addresses a connection came to.
@@ -163,6 +168,7 @@ impl LiveServer {
             shutdown: AtomicBool::new(false),
             tls,
             session_id: crate::auth::random_hex(8)?,
+            drive: options.drive.map(crate::drive::DriveInput::new),
         });
         let foxglove_addr = foxglove.as_ref().map(|(_, addr)| *addr);
         let mut server = Self {
@@ -403,6 +409,9 @@ fn route(request: &Request, peer: SocketAddr, shared: &Shared) -> Response {
             body: PAGE.as_bytes().to_vec(),
         };
     }
+    if path == "/drive" && shared.drive.is_some() {
+        return crate::drive::page(method, PAGE_POLICY);
+    }
     if !path.starts_with("/api/") {
         return Response::error(404, &format!("nothing at {path}"));
     }
@@ -421,6 +430,7 @@ fn route(request: &Request, peer: SocketAddr, shared: &Shared) -> Response {
         "/api/status" => get(serde_json::to_value(hub.status().0).unwrap_or_default()),
         "/api/path" => get(serde_json::to_value(hub.paths()).unwrap_or_default()),
         "/api/events" => get(serde_json::to_value(hub.events()).unwrap_or_default()),
+        "/api/drive" => crate::drive::route(method, &request.body, shared.drive.as_ref()),
         "/api/live" => Response::error(426, "/api/live is a WebSocket").with("Upgrade", "websocket"),
         "/api/arm" | "/api/stop" | "/api/estop" | "/api/start-pixel" => {
             if method != "POST" {
