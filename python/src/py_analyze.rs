@@ -32,12 +32,16 @@ enum Input<'py> {
 }
 
 /// The trajectories of `inputs`, each checked (finite, increasing times).
-fn trajectories(inputs: Vec<Input<'_>>) -> PyResult<Vec<Trajectory>> {
+fn trajectories(inputs: Vec<Input<'_>>) -> PyResult<(Vec<Trajectory>, Vec<serde_json::Value>)> {
     let fail = |e: analysis::AnalysisError| raise::<AnalysisError>(&e);
     let mut all = vec![];
+    let mut runs = vec![];
     for input in inputs {
         match input {
-            Input::File(path) => all.extend(analysis::io::read_trajectories(&path).map_err(fail)?),
+            Input::File(path) => {
+                all.extend(analysis::io::read_trajectories(&path).map_err(fail)?);
+                runs.extend(analysis::io::run_of(&path));
+            }
             Input::Arrays(name, t, x, y) => {
                 let (t, x, y) = (t.as_array(), x.as_array(), y.as_array());
                 if t.len() != x.len() || t.len() != y.len() {
@@ -59,7 +63,7 @@ fn trajectories(inputs: Vec<Input<'_>>) -> PyResult<Vec<Trajectory>> {
             }
         }
     }
-    Ok(all)
+    Ok((all, runs))
 }
 
 /// The command line's ranges (`walkertrack analyze`'s flags), each refusal
@@ -141,7 +145,7 @@ fn analyze<'py>(
     if let Some(dir) = &out {
         crate::check_out(dir, overwrite)?;
     }
-    let trajs = trajectories(inputs)?;
+    let (trajs, runs) = trajectories(inputs)?;
     // The points the analysis holds (resampled at `dt` where given),
     // against the memory available, as the command line checks them.
     let points: Vec<f64> = trajs
@@ -161,12 +165,16 @@ fn analyze<'py>(
     let report = py
         .detach(|| analysis::analyze(&trajs, &params))
         .map_err(|e| raise::<AnalysisError>(&e))?;
+    let file = analysis::report::AnalysisFile {
+        report: &report,
+        runs: &runs,
+    };
     if let Some(dir) = &out {
         py.detach(|| -> PyResult<()> {
             std::fs::create_dir_all(dir).map_err(|e| {
                 OutputError::new_err(format!("{}: creating the output folder: {e}", dir.display()))
             })?;
-            let json = serde_json::to_string_pretty(&report)
+            let json = serde_json::to_string_pretty(&file)
                 .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))?;
             recording::files::write_atomic(&dir.join("analysis.json"), json.as_bytes(), true)
                 .map_err(|e| raise::<OutputError>(&e))?;
@@ -176,7 +184,7 @@ fn analyze<'py>(
             Ok(())
         })?;
     }
-    to_py(py, &report)
+    to_py(py, &file)
 }
 
 /// The trajectories of a file (every format `walkertrack analyze` reads;

@@ -23,6 +23,23 @@ pub fn parse_trajectories(text: &str, path: &Path) -> Result<Vec<Trajectory>, An
     into_trajectories(trajectory::parse(text, path, &ReadOptions::default())?)
 }
 
+/// The set-up of the run a trajectory file was reconstructed from: the
+/// `run` of the `reconstruction.json` beside it (the recording's set-up,
+/// `recording::RunMetadata::setup`, which `reconstruct` puts there), with
+/// the file's path as given; `None` where there is none (footage, a file
+/// of another origin, an unreadable summary: the analysis needs none).
+pub fn run_of(file: &Path) -> Option<serde_json::Value> {
+    let summary = file.parent()?.join(RECONSTRUCTION_JSON);
+    let text = std::fs::read_to_string(summary).ok()?;
+    let value: serde_json::Value = serde_json::from_str(&text).ok()?;
+    let run = value.get("run")?.clone();
+    Some(serde_json::json!({"trajectory": file.display().to_string(), "run": run}))
+}
+
+/// The reconstruction's summary beside its `trajectory.csv`
+/// (`reconstruct::output::SUMMARY_JSON`, which this crate does not depend on).
+const RECONSTRUCTION_JSON: &str = "reconstruction.json";
+
 fn into_trajectories(tracks: Vec<trajectory::Track>) -> Result<Vec<Trajectory>, AnalysisError> {
     tracks
         .into_iter()

@@ -149,6 +149,20 @@ pub struct SpectrumReport {
     pub std: Vec<f64>,
 }
 
+/// `analysis.json`: the report's figures, then the set-ups of the runs
+/// analysed (`runs`: [`crate::io::run_of`] of each input file whose
+/// reconstruction carries one; left out when none does). The command line
+/// and the Python package both write it, so their files are the same.
+#[derive(Debug, Serialize)]
+pub struct AnalysisFile<'a> {
+    /// The figures.
+    #[serde(flatten)]
+    pub report: &'a Report,
+    /// The runs' set-ups (`{"trajectory": FILE, "run": {...}}`).
+    #[serde(skip_serializing_if = "<[serde_json::Value]>::is_empty")]
+    pub runs: &'a [serde_json::Value],
+}
+
 /// Everything [`analyze`] found; serialises to `analysis.json`. Ensemble
 /// values (path length, net displacement, speeds...) are means over the
 /// trajectories; `inputs` has each one's own.

@@ -199,7 +199,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         match read(file, args.pixels_per_m).and_then(|trajs| check_samples(trajs, args.dt)) {
             Ok(trajs) => {
                 ensemble.extend(trajs);
-                ensemble_runs.extend(run_of(file));
+                ensemble_runs.extend(analysis::io::run_of(file));
             }
             Err(e) => {
                 eprintln!("walkertrack: error: {}", crate::output::error_message(&e));
@@ -338,20 +338,9 @@ fn separate(args: &Args, files: &[PathBuf], params: &AnalysisParams, bins: u64) 
             overwrite: args.overwrite,
             subfolder: true,
         };
-        let setups: Vec<serde_json::Value> = run_of(&run.input).into_iter().collect();
+        let setups: Vec<serde_json::Value> = analysis::io::run_of(&run.input).into_iter().collect();
         write_analysis(&run.out, &trajs, params, &setups, out)
     })
-}
-
-/// The set-up of the run a trajectory file was reconstructed from: the
-/// `run` of the `reconstruction.json` beside it (`reconstruct` puts the
-/// recording's there), with the file's path; `None` where there is none.
-fn run_of(file: &Path) -> Option<serde_json::Value> {
-    let summary = file.parent()?.join(reconstruct::output::SUMMARY_JSON);
-    let text = std::fs::read_to_string(summary).ok()?;
-    let value: serde_json::Value = serde_json::from_str(&text).ok()?;
-    let run = value.get("run")?.clone();
-    Some(serde_json::json!({"trajectory": file.display().to_string(), "run": run}))
 }
 
 /// How `write_analysis` writes.
@@ -359,16 +348,6 @@ struct Written {
     plots: bool,
     overwrite: bool,
     subfolder: bool,
-}
-
-/// `analysis.json`: the report, then the set-ups of the runs analysed
-/// (`runs`, where their reconstructions carry one).
-#[derive(serde::Serialize)]
-struct WithRuns<'a, T> {
-    #[serde(flatten)]
-    report: &'a T,
-    #[serde(skip_serializing_if = "<[serde_json::Value]>::is_empty")]
-    runs: &'a [serde_json::Value],
 }
 
 fn write_analysis(
@@ -392,7 +371,7 @@ fn write_analysis(
         std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     }
     let json_path = dir.join("analysis.json");
-    let json = serde_json::to_string_pretty(&WithRuns {
+    let json = serde_json::to_string_pretty(&analysis::report::AnalysisFile {
         report: &report,
         runs,
     })

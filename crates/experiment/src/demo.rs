@@ -145,7 +145,17 @@ pub fn demo(params: &DemoParams, out: &Path, progress: &dyn Progress) -> Result<
     let report = analysis::analyze(std::slice::from_ref(&fused), &analysis_params)?;
     let truth = trajectory("truth", &r.frames, &tracked.truth)?;
     let truth_report = analysis::analyze(std::slice::from_ref(&truth), &analysis_params)?;
-    write_json(&out.join("analysis.json"), &report)?;
+    // As `walkertrack analyze` of the trajectory.csv just written would.
+    let runs: Vec<serde_json::Value> = analysis::io::run_of(&out.join(reconstruct::output::TRAJECTORY_CSV))
+        .into_iter()
+        .collect();
+    write_json(
+        &out.join("analysis.json"),
+        &analysis::report::AnalysisFile {
+            report: &report,
+            runs: &runs,
+        },
+    )?;
 
     let sim = &tracked.simulation;
     let summary = DemoSummary {
@@ -181,7 +191,7 @@ pub fn demo(params: &DemoParams, out: &Path, progress: &dyn Progress) -> Result<
     write_json(&out.join("demo.json"), &summary)?;
     let figures = demo_figures(&out.join("figures"), &tracked, &report, &truth_report)?;
     let mosaic_png = demo_mosaic(out, r)?;
-    demo_page(&summary, &figures, &mosaic_png)?.write(&out.join("report.html"))?;
+    demo_page(&summary, &figures, &mosaic_png, r.summary.run.as_ref())?.write(&out.join("report.html"))?;
     Ok(summary)
 }
 
@@ -317,7 +327,12 @@ fn mm(m: f64) -> String {
     format!("{:.3}", m * 1e3)
 }
 
-fn demo_page(s: &DemoSummary, f: &DemoFigures, mosaic_png: &[u8]) -> Result<Page, PipelineError> {
+fn demo_page(
+    s: &DemoSummary,
+    f: &DemoFigures,
+    mosaic_png: &[u8],
+    run: Option<&serde_json::Value>,
+) -> Result<Page, PipelineError> {
     let minutes = s.duration_s / 60.0;
     let mut page = Page::new(
         "walkertrack demo: a simulated ant, tracked and measured",
@@ -337,6 +352,9 @@ fn demo_page(s: &DemoSummary, f: &DemoFigures, mosaic_png: &[u8]) -> Result<Page
             s.regime
         ),
     );
+    if let Some(run) = run {
+        crate::report::setup_section(&mut page, run);
+    }
     page.heading("What was tracked");
     let rows = vec![
         vec!["scenario".into(), s.scenario.clone()],

@@ -127,6 +127,65 @@ impl Page {
     }
 }
 
+/// The run's set-up as a section of `page`: `run` is a reconstruction's
+/// `run` (the recording's `recording::RunMetadata::setup`): where the run
+/// was made (simulator, hil, robot), from which software, how the
+/// tracker started, and every key of its `[experiment]` record (species,
+/// individual, site, date, temperature, light, floor, notes and the free
+/// ones), as a table. A run without a record says so.
+pub fn setup_section(page: &mut Page, run: &serde_json::Value) {
+    use serde_json::Value;
+    let text = |value: &Value| match value {
+        Value::String(s) => s.clone(),
+        Value::Null => "-".to_string(),
+        other => other.to_string(),
+    };
+    page.heading("The run");
+    let mut rows: Vec<Vec<String>> = vec![];
+    if let Some(Value::Object(record)) = run.get("experiment") {
+        for (key, value) in record {
+            rows.push(vec![key.replace('_', " "), text(value)]);
+        }
+    }
+    let recorded = !rows.is_empty();
+    for (key, label) in [
+        ("source", "recorded by"),
+        ("software_version", "walkertrack"),
+        ("seed", "seed"),
+    ] {
+        match run.get(key) {
+            Some(Value::Null) | None => {}
+            Some(value) => rows.push(vec![label.into(), text(value)]),
+        }
+    }
+    if let Some(kind) = run
+        .get("start")
+        .and_then(|s| s.get("kind"))
+        .and_then(Value::as_str)
+    {
+        let how = match kind {
+            "centre" => "at the frame's centre",
+            "pixel" => "at a pixel pointed at",
+            "acquire" => "where the walker first moved",
+            other => other,
+        };
+        rows.push(vec!["the tracker started".into(), how.into()]);
+    }
+    if let Some(latency) = run
+        .get("tracker")
+        .and_then(|t| t.get("latency_s"))
+        .and_then(Value::as_f64)
+    {
+        rows.push(vec!["tracker latency".into(), format!("{latency} s")]);
+    }
+    page.table(&[], &rows);
+    if !recorded {
+        page.small(
+            "The recording carries no [experiment] record (robot.toml's [experiment] table gives one).",
+        );
+    }
+}
+
 /// Text as HTML: the five characters that could open markup are escaped.
 pub fn escape(text: &str) -> String {
     let mut out = String::with_capacity(text.len());

@@ -30,6 +30,13 @@ pub trait FrameStore: Sync {
     fn frame_count(&self) -> usize;
     /// A reader for random access; one per thread.
     fn reader(&self) -> Result<Box<dyn FrameRead + '_>, ReconstructError>;
+    /// The run's set-up as its recording says it
+    /// (`recording::RunMetadata::setup`: the source, the start, the
+    /// `[experiment]` record, the PID gains, the tracker's settings), which
+    /// the reconstruction's summary carries as `run`; `None` for footage.
+    fn setup(&self) -> Option<serde_json::Value> {
+        None
+    }
 }
 
 /// Random access to a [`FrameStore`]'s frames.
@@ -53,6 +60,10 @@ impl FrameStore for Recording {
 
     fn reader(&self) -> Result<Box<dyn FrameRead + '_>, ReconstructError> {
         Ok(Box::new(Recording::reader(self)?))
+    }
+
+    fn setup(&self) -> Option<serde_json::Value> {
+        Some(self.metadata().setup())
     }
 }
 

@@ -205,8 +205,9 @@ pub struct Summary {
     /// The run's set-up as its recording's metadata says it
     /// (`recording::RunMetadata::setup`: the source, how the run started,
     /// the `[experiment]` record, the PID gains, the tracker's settings with
-    /// its arena), set by the caller that opened the recording; `None` for
-    /// footage.
+    /// its arena), from the frames' store (`FrameStore::setup`: a
+    /// recording's, so the command line, the Python package and the demo
+    /// write the same); `None` for footage.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub run: Option<serde_json::Value>,
 }
@@ -606,6 +607,7 @@ pub fn reconstruct_with(
     summary.walker_polarity = located.polarity;
     summary.walker_length_px = located.length_px;
     summary.seed_frame = results[located.seed_position].frame;
+    summary.run = store.setup();
     Ok(Reconstruction {
         frames: results,
         summary,

@@ -294,6 +294,9 @@ impl FrameStore for Window<'_> {
             count: self.count,
         }))
     }
+    fn setup(&self) -> Option<serde_json::Value> {
+        self.store.setup()
+    }
 }
 
 struct WindowReader<'a> {

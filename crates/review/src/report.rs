@@ -131,7 +131,14 @@ fn analyse(
         _ => true,
     };
     if stale {
-        experiment::output::write_json(&json, &report)?;
+        let runs: Vec<Value> = analysis::io::run_of(trajectory).into_iter().collect();
+        experiment::output::write_json(
+            &json,
+            &analysis::report::AnalysisFile {
+                report: &report,
+                runs: &runs,
+            },
+        )?;
     }
     Ok((report, stale))
 }
@@ -222,6 +229,9 @@ fn page(
     }
     let mut page = Page::new(&format!("walkertrack report: {name}"), &lead);
 
+    if let Some(run) = s.get("run").filter(|r| !r.is_null()) {
+        experiment::report::setup_section(&mut page, run);
+    }
     page.heading("What was reconstructed");
     let count = |key: &str| number(s, key).map_or("-".to_string(), |n| format!("{n:.0}"));
     let mut rows = vec![
