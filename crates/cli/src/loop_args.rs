@@ -41,6 +41,12 @@ impl LoopArgs {
             (None, false) => Start::Centre,
         }
     }
+
+    /// The start the flags give (`--start-pixel`, `--acquire`), `None`
+    /// without either (`replay` then takes the recording's own).
+    pub fn start_given(&self) -> Option<Start> {
+        (self.start_pixel.is_some() || self.acquire).then(|| self.start())
+    }
 }
 
 /// `U,V` as two numbers.
@@ -121,9 +127,9 @@ mod tests {
         assert!(help("simulate", "config").contains("overriding the scenario's keys"));
         assert!(help("replay", "config").contains("laid over the recording's settings"));
         assert!(help("simulate", "acquire").contains("when it first moves"));
-        assert!(help("replay", "acquire").contains("give what the run was given"));
+        assert!(help("replay", "acquire").contains("as the recording says its run started"));
         assert!(help("simulate", "start_pixel").contains("instead of its centre"));
-        assert!(help("replay", "start_pixel").contains("as the run did"));
+        assert!(help("replay", "start_pixel").contains("as the recording says its run started"));
         assert!(help("replay", "out").contains("replay.json"));
         assert_eq!(help("simulate", "overwrite"), help("replay", "overwrite"));
     }

@@ -28,13 +28,8 @@ fn replaying_a_simulated_run_reproduces_its_decisions_frame_by_frame() {
     ]));
     let again = dir.join("again");
     let recording = run.join("recording.mcap");
-    ok(&walkertrack(&[
-        "replay",
-        s(&recording),
-        "--acquire",
-        "--out",
-        s(&again),
-    ]));
+    // No --acquire: the replay starts as the recording says its run did.
+    ok(&walkertrack(&["replay", s(&recording), "--out", s(&again)]));
     let summary = json_file(&again.join("replay.json"));
     assert_eq!(summary["frames"], 360, "{summary:#}");
     assert_eq!(summary["compared"], 360, "{summary:#}");
