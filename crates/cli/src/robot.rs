@@ -1,7 +1,9 @@
 //! `walkertrack robot --config robot.toml`: the real-time loop on the robot,
 //! recording MCAP exactly as the simulator does; or, with `--hil SCENARIO`,
 //! in the loop with the motor board's firmware in simavr and the simulated
-//! camera and world.
+//! camera and world, the tracker, arena, PID gains and `[experiment]` those
+//! of robot.toml (`experiment::world::in_the_loop_robot`), so a robot.toml
+//! is tried before it drives a robot.
 //!
 //! Everything that can be checked is checked before anything moves: the
 //! configuration (every calibration value), the devices (the serial port and
@@ -139,6 +141,11 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             if let Some(d) = args.duration {
                 scenario.duration_s = d;
             }
+            // The simulated robot is robot.toml's as calibrated (its true
+            // wheels differ as the scenario's physics says).
+            scenario.robot.drive = config.drive;
+            scenario.robot.limits = config.limits;
+            scenario.robot.mount = config.mount;
             scenario.validate()?;
             let (harness, firmware) = hil_paths(args.firmware_dir.as_deref())?;
             let InTheLoop {
@@ -149,7 +156,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
                         mut tracker,
                         metadata,
                     },
-            } = world::in_the_loop(&scenario, &harness, &firmware)
+            } = world::in_the_loop_robot(&config, &scenario, &harness, &firmware)
                 .context("cannot start the firmware in simavr (build it with firmware/ci.sh)")?;
             let writer = recording::RecordingWriter::create(&path, &metadata, Default::default())?;
             if let Some((link, _)) = &station {

@@ -12,6 +12,8 @@
 //! - a script's timed commands; what is refused before anything moves;
 //! - the operator's page (`--serve`): 401 without the token, a command
 //!   moves the robot, silence stops it (the watchdog).
+//! - a straight run in the loop with the firmware in simavr (`--hil`; skipped,
+//!   saying so, without the harness `firmware/ci.sh` builds).
 
 mod common;
 
@@ -433,5 +435,64 @@ fn the_page_drives_the_robot_and_silence_stops_it() {
         last[29].truth.as_ref().unwrap().robot,
     );
     assert!((b.x - a.x).hypot(b.y - a.y) < 1e-4);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Whether the simavr harness is built (`firmware/ci.sh`); without it a
+/// test says so and passes, unless WALKERTRACK_REQUIRE_SIMAVR is set.
+fn harness_built() -> bool {
+    let build = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../firmware/build");
+    let built = build.join("harness").exists() && build.join("walkertrack.elf").exists();
+    if !built {
+        assert!(
+            std::env::var_os("WALKERTRACK_REQUIRE_SIMAVR").is_none(),
+            "the simavr harness is required but missing"
+        );
+        eprintln!("skipped: the simavr harness is not built; run firmware/ci.sh first");
+    }
+    built
+}
+
+#[test]
+fn a_straight_run_in_the_loop_with_the_firmware_is_recorded_and_read_back() {
+    if !harness_built() {
+        return;
+    }
+    let dir = scratch("hil");
+    let config = robot_toml(&dir);
+    let out = dir.join("straight");
+    let o = walkertrack(&[
+        "drive",
+        "straight",
+        "--distance",
+        "0.3",
+        "--config",
+        s(&config),
+        "--hil",
+        "atta",
+        "--speed",
+        "0.2",
+        "--pause",
+        "0.5",
+        "--json",
+        "-q",
+        "-o",
+        s(&out),
+    ]);
+    ok(&o);
+    let summary: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(summary["stop"]["kind"], "done", "{summary}");
+    let x = summary["odometry_end_m"][0].as_f64().unwrap();
+    assert!((x - 0.3).abs() < 0.005, "{summary}");
+    // The board's ticks, as recorded, are the drive's.
+    let record = experiment::drive_calibration::read_drive(&out.join("recording.mcap")).unwrap();
+    assert_eq!(
+        (record.ticks_right, record.ticks_left),
+        (
+            summary["ticks_right"].as_i64().unwrap(),
+            summary["ticks_left"].as_i64().unwrap()
+        )
+    );
+    assert!(record.ticks_right > 0);
     let _ = std::fs::remove_dir_all(&dir);
 }
