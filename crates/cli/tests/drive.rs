@@ -272,37 +272,28 @@ fn a_script_drives_by_hand_and_bad_drives_are_refused_before_anything_moves() {
     )
     .unwrap();
     let out = dir.join("manual");
-    let o = walkertrack(&[
-        "drive",
-        "manual",
-        "--script",
-        s(&script),
-        "--config",
-        s(&config),
-        "--sim",
-        "atta",
-        "-o",
-        s(&out),
-    ]);
-    ok(&o);
+    let manual = || {
+        walkertrack(&[
+            "drive",
+            "manual",
+            "--script",
+            s(&script),
+            "--config",
+            s(&config),
+            "--sim",
+            "atta",
+            "-o",
+            s(&out),
+        ])
+    };
+    ok(&manual());
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     assert_eq!(summary["stop"]["kind"], "input_closed", "{summary}");
     let x = summary["odometry_end_m"][0].as_f64().unwrap();
     assert!((0.08..0.11).contains(&x), "{summary}");
     // The output is not written over.
-    let again = walkertrack(&[
-        "drive",
-        "manual",
-        "--script",
-        s(&script),
-        "--config",
-        s(&config),
-        "--sim",
-        "atta",
-        "-o",
-        s(&out),
-    ]);
+    let again = manual();
     assert!(!again.status.success());
     assert!(stderr(&again).contains("--overwrite"), "{}", stderr(&again));
 
@@ -438,24 +429,9 @@ fn the_page_drives_the_robot_and_silence_stops_it() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-/// Whether the simavr harness is built (`firmware/ci.sh`); without it a
-/// test says so and passes, unless WALKERTRACK_REQUIRE_SIMAVR is set.
-fn harness_built() -> bool {
-    let build = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../firmware/build");
-    let built = build.join("harness").exists() && build.join("walkertrack.elf").exists();
-    if !built {
-        assert!(
-            std::env::var_os("WALKERTRACK_REQUIRE_SIMAVR").is_none(),
-            "the simavr harness is required but missing"
-        );
-        eprintln!("skipped: the simavr harness is not built; run firmware/ci.sh first");
-    }
-    built
-}
-
 #[test]
 fn a_straight_run_in_the_loop_with_the_firmware_is_recorded_and_read_back() {
-    if !harness_built() {
+    if !common::harness_built() {
         return;
     }
     let dir = scratch("hil");

@@ -7,25 +7,12 @@
 
 #![cfg(unix)]
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::Output;
 use std::time::Duration;
 
 mod common;
 use common::{interrupted, json_file, s, scratch, stderr, Pace};
-
-fn harness_built() -> bool {
-    let build = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../firmware/build");
-    let built = build.join("harness").exists() && build.join("walkertrack.elf").exists();
-    if !built {
-        assert!(
-            std::env::var_os("WALKERTRACK_REQUIRE_SIMAVR").is_none(),
-            "the simavr harness is required but missing"
-        );
-        eprintln!("skipped: the simavr harness is not built; run firmware/ci.sh first");
-    }
-    built
-}
 
 /// `robot --hil atta` for at most 60 s, sent `signals` at `pace` once its
 /// recording holds a few chunks; what it printed, how long it took to end after the
@@ -113,7 +100,7 @@ fn stopped_by(signal: &str) {
 
 #[test]
 fn sigterm_and_ctrl_c_stop_the_robot_and_close_the_recording() {
-    if !harness_built() {
+    if !common::harness_built() {
         return;
     }
     stopped_by("TERM");
@@ -122,7 +109,7 @@ fn sigterm_and_ctrl_c_stop_the_robot_and_close_the_recording() {
 
 #[test]
 fn a_second_signal_ends_the_robot_and_its_board_at_once() {
-    if !harness_built() {
+    if !common::harness_built() {
         return;
     }
     // The robot's clean end takes less than a test needs to see it begin,

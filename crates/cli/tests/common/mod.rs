@@ -263,3 +263,18 @@ pub fn json_file(path: &Path) -> serde_json::Value {
     let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
     serde_json::from_str(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
 }
+
+/// Whether the simavr harness is built (`firmware/ci.sh`); without it a
+/// test says so and passes, unless WALKERTRACK_REQUIRE_SIMAVR is set.
+pub fn harness_built() -> bool {
+    let build = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../firmware/build");
+    let built = build.join("harness").exists() && build.join("walkertrack.elf").exists();
+    if !built {
+        assert!(
+            std::env::var_os("WALKERTRACK_REQUIRE_SIMAVR").is_none(),
+            "the simavr harness is required but missing"
+        );
+        eprintln!("skipped: the simavr harness is not built; run firmware/ci.sh first");
+    }
+    built
+}
