@@ -8,6 +8,9 @@
 //! * `scale`: metres per pixel from a checkerboard image or a ruler.
 //! * `offset`: the camera offset w and yaw from a folder of frames taken
 //!   while turning in place, with the heading of each.
+//! * `drives`: the wheel radius, separation and latency from `walkertrack
+//!   drive`'s recordings, written into a new robot.toml
+//!   (`crate::calibrate_drives`).
 
 use std::path::{Path, PathBuf};
 
@@ -31,6 +34,8 @@ pub struct Args {
 
 #[derive(clap::Subcommand)]
 enum What {
+    /// From `walkertrack drive` recordings: wheel radius, separation, latency, written into a new robot.toml.
+    Drives(crate::calibrate_drives::Args),
     /// Wheel radius: drive straight, measure the distance, give both wheels' ticks.
     Radius {
         /// Distance driven, metres (tape measure, start to end mark).
@@ -213,7 +218,12 @@ struct Found {
 }
 
 pub fn run(args: &Args) -> anyhow::Result<()> {
-    let (found, summary) = calibrate(&args.what)?;
+    let what = match &args.what {
+        // Writes a robot.toml of its own, with its own summary.
+        What::Drives(drives) => return crate::calibrate_drives::run(drives),
+        what => what,
+    };
+    let (found, summary) = calibrate(what)?;
     for line in &found.lines {
         summary.say(line);
     }
@@ -226,9 +236,11 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     }
 }
 
+/// The calibrations that print `robot.toml` lines (all but `drives`).
 fn calibrate(what: &What) -> anyhow::Result<(Found, &Summary)> {
     use serde_json::json;
     Ok(match what {
+        What::Drives(_) => bail!("calibrate drives writes its robot.toml itself (calibrate_drives::run)"),
         What::Radius {
             distance,
             distance_sigma,

@@ -51,6 +51,10 @@ mod tests {
     const NO_OUT: &[(&str, &str)] = &[
         ("inspect", "reads recordings and writes nothing"),
         (
+            "station",
+            "serves the robots' pages and relays their commands; records nothing (each robot records its own run)",
+        ),
+        (
             "calibrate radius",
             "prints the robot.toml lines to paste; writes nothing",
         ),

@@ -4,10 +4,13 @@
 mod analyze;
 mod batch;
 mod calibrate;
+mod calibrate_drives;
 mod compare;
 mod demo;
+mod drive;
 mod grammar;
 mod inspect;
+mod keyboard;
 mod lcd;
 mod limits;
 mod loop_args;
@@ -78,6 +81,8 @@ enum Command {
     Robot(robot::Args),
     /// One page over several robots (--robot URL#token-file=FILE ...): each one's status and live image, its buttons relayed.
     Station(station::Args),
+    /// Move the robot on command, recorded: the calibration routines, or by hand (keyboard, script, the page).
+    Drive(drive::Args),
     /// Measure the robot: wheel radius and separation, UMBmark, metres per pixel, camera offset.
     Calibrate(calibrate::Args),
     /// Render frames of a simulated scenario, the robot driven open loop, with ground truth.
@@ -159,6 +164,7 @@ fn main() -> ExitCode {
         Command::Replay(args) => replay::run(&args),
         Command::Robot(args) => robot::run(&args),
         Command::Station(args) => station::run(&args),
+        Command::Drive(args) => drive::run(&args),
         Command::Calibrate(args) => calibrate::run(&args),
         Command::Analyze(args) => analyze::run(&args),
         Command::Compare(args) => compare::run(&args),

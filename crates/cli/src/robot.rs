@@ -1,7 +1,9 @@
 //! `walkertrack robot --config robot.toml`: the real-time loop on the robot,
 //! recording MCAP exactly as the simulator does; or, with `--hil SCENARIO`,
 //! in the loop with the motor board's firmware in simavr and the simulated
-//! camera and world.
+//! camera and world, the tracker, arena, PID gains and `[experiment]` those
+//! of robot.toml (`experiment::world::in_the_loop_robot`), so a robot.toml
+//! is tried before it drives a robot.
 //!
 //! Everything that can be checked is checked before anything moves: the
 //! configuration (every calibration value), the devices (the serial port and
@@ -142,6 +144,11 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             if let Some(d) = args.duration {
                 scenario.duration_s = d;
             }
+            // The simulated robot is robot.toml's as calibrated (its true
+            // wheels differ as the scenario's physics says).
+            scenario.robot.drive = config.drive;
+            scenario.robot.limits = config.limits;
+            scenario.robot.mount = config.mount;
             scenario.validate()?;
             let (harness, firmware) = hil_paths(args.firmware_dir.as_deref())?;
             let InTheLoop {
@@ -152,7 +159,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
                         mut tracker,
                         metadata,
                     },
-            } = world::in_the_loop(&scenario, &harness, &firmware)
+            } = world::in_the_loop_robot(&config, &scenario, &harness, &firmware)
                 .context("cannot start the firmware in simavr (build it with firmware/ci.sh)")?;
             let writer = recording::RecordingWriter::create(&path, &metadata, Default::default())?;
             if let Some((link, _)) = &station {
@@ -215,7 +222,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
 /// The firmware harness and image for --hil, and a refusal that says where
 /// they were looked for: the path compiled in is only the source tree's,
 /// which an installed binary may not have.
-fn hil_paths(dir: Option<&std::path::Path>) -> anyhow::Result<(PathBuf, PathBuf)> {
+pub(crate) fn hil_paths(dir: Option<&std::path::Path>) -> anyhow::Result<(PathBuf, PathBuf)> {
     let in_dir = |d: &std::path::Path| (d.join("harness"), d.join("walkertrack.elf"));
     let env_set = std::env::var_os("WALKERTRACK_HARNESS").is_some();
     let mut tried: Vec<(PathBuf, PathBuf)> = match dir {

@@ -15,6 +15,7 @@
 //! (`robot_link`) with a page of its own (`station.html`).
 
 pub mod auth;
+pub mod drive;
 mod error;
 pub mod foxglove;
 pub mod http;
