@@ -14,7 +14,14 @@
 //!   record of the run as it happens: `time_s`, `kind`, `message`).
 //!
 //! It reads what the viewer sends between images: `{"type":"ping"}` is
-//! answered `{"type":"pong"}`; anything else gets `{"type":"error"}` and,
+//! answered `{"type":"pong"}`; `{"type":"ack"}` acknowledges one image as
+//! drawn: a viewer that has acknowledged once is sent images only while it
+//! has fewer than [`IMAGES_IN_FLIGHT`] unacknowledged, so a slow browser
+//! gets fewer images, never late ones (its socket and its own queue of
+//! messages would otherwise hold seconds of them); the status and the
+//! events go on regardless. A viewer that never acknowledges (a script, the
+//! station's link) gets every image the hub makes for it, latest first.
+//! Anything else gets `{"type":"error"}` and,
 //! after [`MAX_BAD_MESSAGES`], the connection is closed (code 1008); a
 //! violation of the protocol closes it at once. A viewer that does not
 //! read is dropped once a write has waited [`WRITE_TIMEOUT`].
@@ -39,6 +46,8 @@ pub const MAX_BAD_MESSAGES: u32 = 20;
 pub const WRITE_TIMEOUT: Duration = Duration::from_secs(5);
 /// The status is sent at least this often, changed or not.
 pub const STATUS_PERIOD: Duration = Duration::from_millis(500);
+/// Images an acknowledging viewer may have unacknowledged.
+pub const IMAGES_IN_FLIGHT: u32 = 2;
 /// How long a session waits for a new image before reading.
 const FRAME_WAIT: Duration = Duration::from_millis(40);
 /// How long a read waits for what the viewer sends.
@@ -176,6 +185,9 @@ fn serve(socket: &mut WebSocket<Stream>, hub: &Hub) -> Result<(), End> {
     let mut last_status: Option<Instant> = None;
     let (_, mut seen_events) = hub.events_since(usize::MAX);
     let mut bad = 0u32;
+    // `None` until the viewer first acknowledges: then the images sent and
+    // not yet acknowledged.
+    let mut in_flight: Option<u32> = None;
     let send = |socket: &mut WebSocket<Stream>, message: Message| socket.send(message).map_err(|_| End::Gone);
     while !hub.shutting_down() {
         let (status, status_seq) = hub.status();
@@ -197,18 +209,34 @@ fn serve(socket: &mut WebSocket<Stream>, hub: &Hub) -> Result<(), End> {
             });
             send(socket, Message::text(value.to_string()))?;
         }
-        if let Some(image) = hub.wait_frame(seen_image, FRAME_WAIT) {
-            seen_image = image.seq;
-            send(socket, Message::Binary(image.message))?;
+        if in_flight.is_none_or(|n| n < IMAGES_IN_FLIGHT) {
+            if let Some(image) = hub.wait_frame(seen_image, FRAME_WAIT) {
+                seen_image = image.seq;
+                send(socket, Message::Binary(image.message))?;
+                if let Some(n) = &mut in_flight {
+                    *n += 1;
+                }
+            }
+        } else {
+            std::thread::sleep(READ_WAIT);
         }
         match socket.read() {
             Ok(Message::Text(text)) => {
                 let reply = match serde_json::from_str::<serde_json::Value>(&text) {
-                    Ok(v) if v["type"] == "ping" => serde_json::json!({"type": "pong"}),
-                    Ok(_) => bad_message(&mut bad, "unknown message: only {\"type\":\"ping\"} is read here; commands go to POST /api/..."),
-                    Err(e) => bad_message(&mut bad, &format!("not JSON: {e}")),
+                    Ok(v) if v["type"] == "ping" => Some(serde_json::json!({"type": "pong"})),
+                    Ok(v) if v["type"] == "ack" => {
+                        in_flight = Some(in_flight.map_or(0, |n| n.saturating_sub(1)));
+                        None
+                    }
+                    Ok(_) => Some(bad_message(
+                        &mut bad,
+                        "unknown message: only {\"type\":\"ping\"} and {\"type\":\"ack\"} are read here; commands go to POST /api/...",
+                    )),
+                    Err(e) => Some(bad_message(&mut bad, &format!("not JSON: {e}"))),
                 };
-                send(socket, Message::text(reply.to_string()))?;
+                if let Some(reply) = reply {
+                    send(socket, Message::text(reply.to_string()))?;
+                }
             }
             Ok(Message::Binary(_)) => {
                 let reply = bad_message(&mut bad, "binary messages are not read here");

@@ -81,6 +81,37 @@ fn a_simulated_run_is_watched_and_commanded_live() {
             assert!(images.iter().all(|i| i.jpeg_bytes > 1000));
             assert!(texts.iter().any(|t| t["type"] == "status"), "{texts:?}");
         }
+        // A viewer that acknowledges gets at most two images ahead of what
+        // it acknowledged (fewer, never late), the status all the same.
+        let mut acking = viewer(addr, TOKEN);
+        next_image(&mut acking, &mut Vec::new());
+        acking.send(Message::text("{\"type\":\"ack\"}")).unwrap();
+        acking
+            .get_mut()
+            .set_read_timeout(Some(Duration::from_millis(50)))
+            .unwrap();
+        let listen = |socket: &mut tungstenite::WebSocket<TcpStream>, for_s: f64| {
+            let (mut images, mut statuses) = (0, 0);
+            let until = Instant::now() + Duration::from_secs_f64(for_s);
+            while Instant::now() < until {
+                match socket.read() {
+                    Ok(Message::Binary(_)) => images += 1,
+                    Ok(Message::Text(t)) if t.contains("\"status\"") => statuses += 1,
+                    _ => {}
+                }
+            }
+            (images, statuses)
+        };
+        // What was sent before the acknowledgement arrived, then its two.
+        listen(&mut acking, 1.5);
+        let (images, statuses) = listen(&mut acking, 1.5);
+        assert_eq!(images, 0, "unacknowledged images went on coming");
+        assert!(statuses >= 2, "the status stopped with the images: {statuses}");
+        acking.send(Message::text("{\"type\":\"ack\"}")).unwrap();
+        let (images, _) = listen(&mut acking, 1.5);
+        assert_eq!(images, 1, "one acknowledgement, one image");
+        drop(acking);
+
         // Viewers never slow the loop: still at the camera's rate.
         let status = wait_status(addr, TOKEN, Duration::from_secs(5), |_| true);
         let fps = status["fps"].as_f64().unwrap();
