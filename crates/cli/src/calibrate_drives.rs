@@ -57,9 +57,9 @@ pub struct Args {
     /// `drive latency` recordings (folders or recording.mcap files).
     #[arg(long, value_name = "REC", num_args = 1..)]
     latency: Vec<PathBuf>,
-    /// Print what was found (the summary) as JSON on standard output.
-    #[arg(long)]
-    json: bool,
+    /// --json (what was found), --quiet.
+    #[command(flatten)]
+    summary: crate::output::Summary,
 }
 
 /// What was found, and where it goes.
@@ -228,21 +228,16 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         ("latency", &found.latency_s),
     ] {
         if let Some(v) = value {
-            eprintln!(
-                "walkertrack: {name} {:.6} ± {:.6} (was {})",
-                v.value, v.sigma, v.was
-            );
+            args.summary
+                .say(&format!("{name} {:.6} ± {:.6} (was {})", v.value, v.sigma, v.was));
         }
     }
-    eprintln!(
-        "walkertrack: written {} ({} kept as it was)",
+    args.summary.say(&format!(
+        "written {} ({} kept as it was)",
         args.out.display(),
         args.config.display()
-    );
-    if args.json {
-        crate::output::print_stdout(&(serde_json::to_string_pretty(&found)? + "\n"))?;
-    }
-    Ok(())
+    ));
+    args.summary.json(&found)
 }
 
 /// `value` to `digits` decimals, as robot.toml keeps it.

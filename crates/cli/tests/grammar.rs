@@ -238,6 +238,20 @@ fn every_summary_is_json_on_stdout_and_human_text_on_stderr() {
         "robot_toml".into(),
         concat!(env!("CARGO_MANIFEST_DIR"), "/../../docs/robot.example.toml").into(),
     ));
+    // Short drives of the simulated robot, for `calibrate drives`.
+    let drive = |routine: &str, out: &str| {
+        let args = format!(
+            "drive {routine} --config {} --sim atta --pause 0.2 --duration 20 -q -o {out}",
+            concat!(env!("CARGO_MANIFEST_DIR"), "/../../docs/robot.example.toml")
+        );
+        ok(&walkertrack(&args.split(' ').collect::<Vec<_>>()));
+    };
+    drive("straight --distance 0.05", &d("drv-straight"));
+    drive("spin --turns 0.1", &d("drv-spin"));
+    inputs.push(("drv_straight".into(), d("drv-straight")));
+    std::fs::write(d("drive.csv"), "0, 0.05, 0\n0.5, 0, 0\n").unwrap();
+    inputs.push(("drv_script".into(), d("drive.csv")));
+    inputs.push(("drv_spin".into(), d("drv-spin")));
     let mut cases = vec![
         case("demo", "--duration 3 -o {out}").bars(&["tracking", "reconstructing"]),
         case("validate", "--scenario lcd --runs 1 --duration 3 -o {out}").bars(&["validating"]),
@@ -278,6 +292,34 @@ fn every_summary_is_json_on_stdout_and_human_text_on_stderr() {
             "--frames {turn} --headings {turn_txt} --m-per-px {m_per_px}",
         ),
         case("batch", "--slurm {rec1} {rec2} -o {out}"),
+        case(
+            "drive straight",
+            "--distance 0.03 --config {robot_toml} --sim atta --pause 0.2 -o {out}",
+        ),
+        case(
+            "drive spin",
+            "--turns 0.05 --config {robot_toml} --sim atta --pause 0.2 -o {out}",
+        ),
+        case(
+            "drive square",
+            "--side 0.05 --config {robot_toml} --sim atta --pause 0.2 -o {out}",
+        ),
+        case(
+            "drive latency",
+            "--steps 1 --config {robot_toml} --sim atta --pause 0.2 -o {out}",
+        ),
+        case(
+            "drive manual",
+            "--script {drv_script} --config {robot_toml} --sim atta -o {out}",
+        ),
+        // Writes its robot.toml: nothing to paste from standard output.
+        Case {
+            prints: false,
+            ..case(
+                "calibrate drives",
+                "--config {robot_toml} --straight {drv_straight} --distance 0.05 --spin {drv_spin} --turns 0.1 -o {out}.toml",
+            )
+        },
         // A batch whose tasks never ran: every run failed, and the rows
         // still come out as JSON.
         Case {
@@ -294,8 +336,10 @@ fn every_summary_is_json_on_stdout_and_human_text_on_stderr() {
     } else {
         eprintln!("robot not run: the simavr harness is not built (firmware/ci.sh)");
     }
-    // Run only where the simavr harness is built.
-    let not_run = ["robot"];
+    // Run only where the simavr harness is built; a server that runs until
+    // it is stopped (its --json is the address and token it serves with:
+    // tests/live.rs starts it and stops it).
+    let not_run = ["robot", "station"];
 
     let listed = listed_commands(&[]);
     for (command, json) in &listed {
