@@ -86,6 +86,9 @@ fn listed_commands(path: &[&str]) -> Vec<(String, bool)> {
     let names: Vec<String> = list
         .lines()
         .take_while(|l| l.starts_with("  "))
+        // A name is indented by two; a description clap wraps (at the
+        // terminal's width, or 100 columns without one) by more.
+        .filter(|l| !l.starts_with("   "))
         .filter_map(|l| l.split_whitespace().next().map(str::to_string))
         .filter(|n| n != "help")
         .collect();
