@@ -82,21 +82,9 @@ impl DriveInput {
     }
 }
 
-/// `method /drive`: the page, under the station's page's `policy`
-/// (Content-Security-Policy).
-pub fn page(method: &str, policy: &str) -> Response {
-    if method != "GET" && method != "HEAD" {
-        return Response::error(405, "the page is read with GET").with("Allow", "GET");
-    }
-    Response {
-        status: 200,
-        headers: vec![
-            ("Content-Type", "text/html; charset=utf-8".into()),
-            ("Content-Security-Policy", policy.into()),
-            ("Referrer-Policy", "no-referrer".into()),
-        ],
-        body: PAGE.as_bytes().to_vec(),
-    }
+/// `method /drive`: the page, self-contained as the robot's own.
+pub fn page(method: &str) -> Response {
+    crate::server::page_response(method, PAGE)
 }
 
 /// The answer to `method /api/drive` with `body`, handing a good command

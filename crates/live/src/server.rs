@@ -442,7 +442,7 @@ fn route(request: &Request, peer: SocketAddr, shared: &Shared) -> Response {
         return page_response(method, PAGE);
     }
     if path == "/drive" && shared.drive.is_some() {
-        return crate::drive::page(method, PAGE_POLICY);
+        return crate::drive::page(method);
     }
     if !path.starts_with("/api/") {
         return Response::error(404, &format!("nothing at {path}"));
