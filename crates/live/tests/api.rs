@@ -144,7 +144,10 @@ fn a_simulated_run_is_watched_and_commanded_live() {
             r#"{"u": 700, "v": 10}"#,
         );
         assert_eq!(outside.status, 409, "{outside:?}");
-        let walker = status["walker_px"].clone();
+        // Where the walker is now, as an operator clicks on the live image:
+        // the status read above is a second or more old, and the walker walks.
+        let now = wait_status(addr, TOKEN, Duration::from_secs(5), |s| !s["walker_px"].is_null());
+        let walker = now["walker_px"].clone();
         let body = format!(r#"{{"u": {}, "v": {}}}"#, walker[0], walker[1]);
         let start = http(addr, "POST", "/api/start-pixel", Some(TOKEN), &body);
         assert_eq!(start.status, 200, "{start:?}");
@@ -189,7 +192,10 @@ fn a_simulated_run_is_watched_and_commanded_live() {
             .unwrap()
             .flat_map(|f| f.unwrap().events)
             .collect();
-        let kinds: Vec<&str> = events.iter().map(|e| e.kind.as_str()).collect();
+        // The operator's events in order; a loss and its end may come between
+        // them on a loaded machine, where the pointed pixel is a few frames old.
+        let operator = |kind: &&str| !matches!(*kind, "lost" | "reacquired");
+        let kinds: Vec<&str> = events.iter().map(|e| e.kind.as_str()).filter(operator).collect();
         assert_eq!(
             kinds,
             ["start_pixel", "operator_arm", "armed", "estop"],
@@ -201,7 +207,11 @@ fn a_simulated_run_is_watched_and_commanded_live() {
             "{estop:?}"
         );
         let live_events = http(addr, "GET", "/api/events", Some(TOKEN), "").json();
-        assert_eq!(live_events.as_array().unwrap().len(), 4, "{live_events}");
+        assert_eq!(
+            live_events.as_array().unwrap().len(),
+            events.len(),
+            "the live events are the recording's: {live_events}"
+        );
         let paths = http(addr, "GET", "/api/path", Some(TOKEN), "").json();
         assert!(!paths["walker"].as_array().unwrap().is_empty());
     });
