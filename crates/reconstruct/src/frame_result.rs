@@ -137,3 +137,33 @@ impl Judgement {
         }
     }
 }
+
+/// Frame `k` of a run at `fps`, detected at full confidence with the camera
+/// still at the origin: what the judgements' tests start from.
+#[cfg(test)]
+pub(crate) fn test_frame(k: usize, fps: f64) -> FrameResult {
+    use crate::fusion::StepSource;
+    let origin = Pose2::IDENTITY;
+    FrameResult {
+        position: k,
+        frame: k as u64,
+        time_s: k as f64 / fps,
+        measured: Measurement::camera_only(
+            None,
+            origin,
+            true,
+            Default::default(),
+            FusedPose {
+                pose: origin,
+                source: StepSource::Mvo,
+                step_sigma_m: 0.0,
+            },
+        ),
+        judged: Judgement {
+            flag: WalkerFlag::Detected,
+            reason: None,
+            confidence: 1.0,
+        },
+        truth: Truth::default(),
+    }
+}

@@ -318,35 +318,13 @@ pub(crate) fn judge_speed(results: &mut [FrameResult], max_speed_m_s: f64) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::frame_result::{Judgement, Measurement, Truth};
-    use crate::fusion::{FusedPose, StepSource};
-    use geometry::Pose2;
+    use crate::frame_result::test_frame;
 
     /// Frame `k` of a 30 fps run, detected with `confidence`.
     fn detected_frame(k: usize, confidence: f64) -> FrameResult {
-        let origin = Pose2::IDENTITY;
-        FrameResult {
-            position: k,
-            frame: k as u64,
-            time_s: k as f64 / 30.0,
-            measured: Measurement::camera_only(
-                None,
-                origin,
-                true,
-                Default::default(),
-                FusedPose {
-                    pose: origin,
-                    source: StepSource::Mvo,
-                    step_sigma_m: 0.0,
-                },
-            ),
-            judged: Judgement {
-                flag: WalkerFlag::Detected,
-                reason: None,
-                confidence,
-            },
-            truth: Truth::default(),
-        }
+        let mut frame = test_frame(k, 30.0);
+        frame.judged.confidence = confidence;
+        frame
     }
 
     /// A shape: a bar along the axis (`along`) or across it, one cell of

@@ -32,6 +32,7 @@ mod frame_result;
 pub mod frames;
 pub mod fusion;
 mod judge;
+mod lead_in;
 pub mod locate;
 pub mod metrics;
 pub mod mosaic;

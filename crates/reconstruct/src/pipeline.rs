@@ -30,6 +30,7 @@ pub use crate::frame_result::{FrameResult, Judgement, Measurement, Truth, Walker
 use crate::frames::FrameStore;
 use crate::fusion::{fuse, FusedPose, FusionParams, VisualStep};
 use crate::judge::{judge_fading, judge_size, judge_speed, judge_template, SizeKind, Sizes};
+use crate::lead_in::{self, judge_lead_in};
 use crate::locate::{locate, Anchor, Evidence, LocateInput, Located};
 use crate::metrics::{camera_errors, path_length, walker_errors, CameraErrors, WalkerErrors};
 use crate::motion::{self, LevelImage, Polarity};
@@ -608,6 +609,11 @@ pub fn reconstruct_with(
     judge_fading(&mut results, &sizes);
     judge_template(&mut results, &sizes, params.detection.min_template_score);
     judge_speed(&mut results, params.detection.max_speed_m_s);
+    let fps = lead_in::frame_rate(&results);
+    if judge_lead_in(&mut results, located.seed_position, fps) > 0 {
+        // The origin is the walker's first position: it moved.
+        compose(&mut results, params.camera, &camera_model);
+    }
     orient(&mut results, params.camera);
     add_truth(&mut results, measured);
 

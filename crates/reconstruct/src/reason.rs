@@ -39,6 +39,9 @@ pub enum Reason {
     WeaklySeen,
     /// What was measured does not look like the walker the run learned.
     UnlikeTemplate,
+    /// Before the walker was first found: followed back from there, it was
+    /// lost (`lead_in`), so the frame has no position.
+    LostBeforeFound,
     /// A reason read from a file that this version does not name (written
     /// by a person or another version), kept as it was (each distinct text
     /// stored once for the process, at most `MAX_OTHER` of them).
@@ -47,7 +50,7 @@ pub enum Reason {
 
 /// Every reason the pipeline gives (all but `Other`): what a file's text is
 /// looked up in. A new reason goes here too.
-const NAMED: [Reason; 13] = [
+const NAMED: [Reason; 14] = [
     Reason::NoWalkerFound,
     Reason::Reacquired,
     Reason::SizeMismatch,
@@ -61,6 +64,7 @@ const NAMED: [Reason; 13] = [
     Reason::BesideSeenInPart,
     Reason::WeaklySeen,
     Reason::UnlikeTemplate,
+    Reason::LostBeforeFound,
 ];
 
 impl Reason {
@@ -80,6 +84,9 @@ impl Reason {
             Reason::BesideSeenInPart => "next to frames where it was seen only in part",
             Reason::WeaklySeen => "seen only faintly, not confirmed against the floor",
             Reason::UnlikeTemplate => "does not look like the walker the run learned",
+            Reason::LostBeforeFound => {
+                "before the walker was first found: followed back from there, it was lost"
+            }
             Reason::Other(text) => text,
         }
     }

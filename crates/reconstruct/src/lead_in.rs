@@ -1,0 +1,193 @@
+//! The frames before the walker was first found, followed backwards from
+//! where the track started (the acquisition's first link, or the first
+//! anchor): kept while the walker is seen, given up where it was lost.
+//!
+//! Forwards, a lost walker is searched for and re-acquired, and the search's
+//! frames are doubtful for a moment. Backwards from the seed there is no
+//! such end: once the walker fades into the floor (a faint walker that only
+//! its motion shows, before the motion that found it) the track follows
+//! spots of floor back to the first frame, and the first frame is the
+//! trajectory's origin, so a wrong one moves every position after it. So,
+//! walking back from the seed: a stretch of frames none of which is
+//! `detected` that holds `LOST_S` worth of frames where the walker was *not
+//! seen* (nothing found, found only faintly, away from the track, re-acquired
+//! or too fast: not merely seen in part or unconfirmed while still) is where
+//! the walker was lost, and that stretch and every frame before it lose
+//! their position: `Missing`, with the reason that says so. A walker paused
+//! at the start under the camera (found by its looks where it stood) or
+//! fading for a few frames is kept.
+//!
+//! Cost: one pass back from the seed, `O(seed)`.
+
+use crate::pipeline::{FrameResult, WalkerFlag};
+use crate::reason::Reason;
+
+/// The time's worth of frames, in a stretch without a detected frame, in
+/// which the walker was not seen, that makes the stretch a loss, seconds.
+pub(crate) const LOST_S: f64 = 0.5;
+
+/// Never fewer frames than this, whatever the frame rate.
+const MIN_LOST_FRAMES: usize = 5;
+
+/// Whether a doubtful or missing frame's reason says the walker was not seen
+/// there (rather than seen in part, or seen still before it was confirmed).
+fn not_seen(reason: Option<Reason>) -> bool {
+    matches!(
+        reason,
+        Some(
+            Reason::NoWalkerFound
+                | Reason::WeaklySeen
+                | Reason::StillAway
+                | Reason::AwayUnconfirmed
+                | Reason::Reacquired
+                | Reason::TooFast
+        )
+    )
+}
+
+/// Applies the module's rule to the frames before `seed_position` (frame
+/// positions, in order); `fps` sets how many frames `LOST_S` is. Returns the
+/// number of frames that lost their position.
+pub(crate) fn judge_lead_in(results: &mut [FrameResult], seed_position: usize, fps: f64) -> usize {
+    let needed = ((LOST_S * fps).round() as usize).max(MIN_LOST_FRAMES);
+    let seed = seed_position.min(results.len());
+    // The frame nearest the seed of the stretch in progress, and how many of
+    // its frames did not see the walker.
+    let mut stretch: Option<(usize, usize)> = None;
+    let mut cut = None;
+    for k in (0..seed).rev() {
+        let judged = &results[k].judged;
+        match judged.flag {
+            WalkerFlag::Detected | WalkerFlag::Corrected => stretch = None,
+            WalkerFlag::Absent => {}
+            WalkerFlag::Doubtful | WalkerFlag::Missing => {
+                let (start, count) = stretch.unwrap_or((k, 0));
+                let count = count + usize::from(not_seen(judged.reason));
+                stretch = Some((start, count));
+                if count >= needed {
+                    cut = Some(start);
+                    break;
+                }
+            }
+        }
+    }
+    let Some(cut) = cut else { return 0 };
+    let mut lost = 0;
+    for r in &mut results[..=cut] {
+        if matches!(r.judged.flag, WalkerFlag::Detected | WalkerFlag::Doubtful) {
+            r.measured.walker_px = None;
+            r.measured.axis_px_rad = None;
+            r.measured.refined = false;
+            r.measured.walker_m = None;
+            r.judged.flag = WalkerFlag::Missing;
+            r.judged.reason = Some(Reason::LostBeforeFound);
+            r.judged.confidence = 0.0;
+            lost += 1;
+        }
+    }
+    lost
+}
+
+/// The mean frame rate of the results' times, frames per second (30 where
+/// there are too few frames to say).
+pub(crate) fn frame_rate(results: &[FrameResult]) -> f64 {
+    match (results.first(), results.last()) {
+        (Some(a), Some(b)) if results.len() > 1 && b.time_s > a.time_s => {
+            (results.len() - 1) as f64 / (b.time_s - a.time_s)
+        }
+        _ => 30.0,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::frame_result::test_frame;
+    use geometry::Vec2;
+
+    /// Frames at 30 fps, each `(flag, reason)`, at pixel (k, 0).
+    fn run(flags: &[(WalkerFlag, Option<Reason>)]) -> Vec<FrameResult> {
+        flags
+            .iter()
+            .enumerate()
+            .map(|(k, &(flag, reason))| {
+                let mut r = test_frame(k, 30.0);
+                r.measured.walker_px = (flag != WalkerFlag::Missing).then_some(Vec2::new(k as f64, 0.0));
+                r.judged.flag = flag;
+                r.judged.reason = reason;
+                r
+            })
+            .collect()
+    }
+
+    const DETECTED: (WalkerFlag, Option<Reason>) = (WalkerFlag::Detected, None);
+    const FAINT: (WalkerFlag, Option<Reason>) = (WalkerFlag::Doubtful, Some(Reason::WeaklySeen));
+    const PART: (WalkerFlag, Option<Reason>) = (WalkerFlag::Doubtful, Some(Reason::SmallerThanUsual));
+    const STILL: (WalkerFlag, Option<Reason>) = (WalkerFlag::Doubtful, Some(Reason::StillUnconfirmed));
+
+    #[test]
+    fn a_walker_lost_before_the_seed_gives_up_that_stretch_and_all_before_it() {
+        // 0..10 detected (a spot of floor that happened to pass), 10..40
+        // faint with a frame seen in part among them, 40..44 seen in part,
+        // the seed at 50.
+        let mut flags = vec![DETECTED; 10];
+        flags.extend(vec![FAINT; 15]);
+        flags.push(PART);
+        flags.extend(vec![FAINT; 14]);
+        flags.extend(vec![PART; 4]);
+        flags.extend(vec![DETECTED; 16]);
+        let mut results = run(&flags);
+        let lost = judge_lead_in(&mut results, 50, 30.0);
+        assert_eq!(lost, 44);
+        for r in &results[..44] {
+            assert_eq!(r.judged.flag, WalkerFlag::Missing, "frame {}", r.position);
+            assert_eq!(r.judged.reason, Some(Reason::LostBeforeFound));
+            assert!(r.measured.walker_px.is_none() && r.measured.walker_m.is_none());
+        }
+        assert!(results[44..]
+            .iter()
+            .all(|r| r.judged.flag == WalkerFlag::Detected));
+    }
+
+    #[test]
+    fn a_walker_paused_or_fading_before_the_seed_is_kept() {
+        // Still under the camera for 3 s, then seen in part for a second,
+        // faint for less than half a second at a time.
+        let mut flags = vec![STILL; 90];
+        flags.extend(vec![PART; 30]);
+        for _ in 0..4 {
+            flags.extend(vec![FAINT; 14]);
+            flags.push(DETECTED);
+        }
+        flags.extend(vec![DETECTED; 10]);
+        let mut results = run(&flags);
+        let before = results.clone();
+        assert_eq!(judge_lead_in(&mut results, flags.len() - 5, 30.0), 0);
+        assert_eq!(results, before);
+    }
+
+    #[test]
+    fn nothing_after_the_seed_is_touched_and_corrections_stay() {
+        let mut flags = vec![(WalkerFlag::Corrected, None)];
+        flags.extend(vec![FAINT; 40]);
+        flags.extend(vec![DETECTED; 5]);
+        flags.extend(vec![FAINT; 40]);
+        let mut results = run(&flags);
+        assert_eq!(judge_lead_in(&mut results, 41, 30.0), 40);
+        assert_eq!(results[0].judged.flag, WalkerFlag::Corrected);
+        assert!(results[41..].iter().all(|r| r.judged.flag != WalkerFlag::Missing));
+        // A seed at the first frame has nothing before it.
+        let mut results = run(&flags);
+        assert_eq!(judge_lead_in(&mut results, 0, 30.0), 0);
+    }
+
+    #[test]
+    fn the_frame_rate_sets_how_long_a_loss_is() {
+        let mut flags = vec![FAINT; 20];
+        flags.push(DETECTED);
+        // 20 faint frames: a loss at 30 fps (0.67 s), not at 60 fps (0.33 s).
+        assert_eq!(judge_lead_in(&mut run(&flags), 20, 30.0), 20);
+        assert_eq!(judge_lead_in(&mut run(&flags), 20, 60.0), 0);
+        assert!((frame_rate(&run(&flags)) - 30.0).abs() < 1e-9);
+    }
+}
