@@ -293,6 +293,47 @@ pub(crate) fn judge_fading(results: &mut [FrameResult], sizes: &[Option<Sizes>])
     }
 }
 
+/// A stretch of detected frames shorter than this, with doubtful or missing
+/// frames on both sides, is doubtful, seconds.
+pub(crate) const BRIEF_S: f64 = 0.2;
+
+/// Never fewer frames than this, whatever the frame rate.
+const MIN_BRIEF_FRAMES: usize = 3;
+
+/// **Brief.** Trust needs continuity: where the walker is doubtful or
+/// missing on both sides of a stretch of detected frames shorter than
+/// `BRIEF_S` (at `fps`), that stretch is a moment of the walker's looks
+/// coming together in a floor that hides it, not a walker seen: doubtful.
+/// (On a walker at the limit of contrast, such moments were 4 to 9 mm off.)
+/// A correction or an absence beside a stretch, or the input's end, does not
+/// count as doubtful. Cost: `O(n)`.
+pub(crate) fn judge_brief(results: &mut [FrameResult], fps: f64) {
+    let shortest = ((BRIEF_S * fps).round() as usize).max(MIN_BRIEF_FRAMES);
+    let doubtful = |r: Option<&FrameResult>| {
+        r.is_some_and(|r| matches!(r.judged.flag, WalkerFlag::Doubtful | WalkerFlag::Missing))
+    };
+    let mut start = 0;
+    while start < results.len() {
+        if results[start].judged.flag != WalkerFlag::Detected {
+            start += 1;
+            continue;
+        }
+        let end = start
+            + results[start..]
+                .iter()
+                .take_while(|r| r.judged.flag == WalkerFlag::Detected)
+                .count();
+        let before = start.checked_sub(1).map(|k| &results[k]);
+        if end - start < shortest && doubtful(before) && doubtful(results.get(end)) {
+            for r in &mut results[start..end] {
+                r.judged.flag = WalkerFlag::Doubtful;
+                r.judged.reason = Some(Reason::BriefAmongDoubtful);
+            }
+        }
+        start = end;
+    }
+}
+
 /// Flags a detected walker that would have moved faster than is plausible
 /// since the last trusted position.
 pub(crate) fn judge_speed(results: &mut [FrameResult], max_speed_m_s: f64) {
@@ -325,6 +366,45 @@ mod tests {
         let mut frame = test_frame(k, 30.0);
         frame.judged.confidence = confidence;
         frame
+    }
+
+    #[test]
+    fn brief_stretches_between_doubtful_frames_are_doubtful() {
+        // d: detected, x: doubtful, m: missing, c: corrected.
+        let pattern = "ddxddxmdddddddxddc";
+        let mut results: Vec<FrameResult> = pattern
+            .chars()
+            .enumerate()
+            .map(|(k, c)| {
+                let mut r = detected_frame(k, 1.0);
+                r.judged.flag = match c {
+                    'x' => WalkerFlag::Doubtful,
+                    'm' => WalkerFlag::Missing,
+                    'c' => WalkerFlag::Corrected,
+                    _ => WalkerFlag::Detected,
+                };
+                r
+            })
+            .collect();
+        judge_brief(&mut results, 30.0);
+        let flags: String = results
+            .iter()
+            .map(|r| match (r.judged.flag, r.judged.reason) {
+                (WalkerFlag::Doubtful, Some(Reason::BriefAmongDoubtful)) => 'b',
+                (WalkerFlag::Doubtful, _) => 'x',
+                (WalkerFlag::Missing, _) => 'm',
+                (WalkerFlag::Corrected, _) => 'c',
+                _ => 'd',
+            })
+            .collect();
+        // The first two lead the input; the pair between x and x is brief;
+        // seven in a row are not (6 frames at 30 fps is 0.2 s); the last
+        // pair has a correction after it.
+        assert_eq!(flags, "ddxbbxmdddddddxddc");
+        // At 10 fps the shortest is three frames: nothing more changes.
+        let mut slow: Vec<FrameResult> = results.clone();
+        judge_brief(&mut slow, 10.0);
+        assert_eq!(slow, results);
     }
 
     /// A shape: a bar along the axis (`along`) or across it, one cell of

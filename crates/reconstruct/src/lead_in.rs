@@ -17,7 +17,17 @@
 //! at the start under the camera (found by its looks where it stood) or
 //! fading for a few frames is kept.
 //!
-//! Cost: one pass back from the seed, `O(seed)`.
+//! **The origin.** Then the first frames, up to the first one `detected`
+//! or corrected, that are doubtful for a reason that puts the position off
+//! the body (seen in part, beside such frames, away from the track, faint,
+//! unlike the template, too fast: every reason but "still, not yet seen
+//! moving", whose position is the walker's) lose their position too, with
+//! their own reason: the first position is the trajectory's origin, and a
+//! walker measured 6 px off its centre there (half of it over floor of its
+//! own grey) moves every later position by as much.
+//!
+//! Cost: one pass back from the seed and one forward from the first frame,
+//! `O(seed)`.
 
 use crate::pipeline::{FrameResult, WalkerFlag};
 use crate::reason::Reason;
@@ -45,10 +55,17 @@ fn not_seen(reason: Option<Reason>) -> bool {
     )
 }
 
-/// Applies the module's rule to the frames before `seed_position` (frame
-/// positions, in order); `fps` sets how many frames `LOST_S` is. Returns the
-/// number of frames that lost their position.
+/// Applies the module's two rules: the loss before `seed_position` (frame
+/// positions, in order; `fps` sets how many frames `LOST_S` is), then the
+/// untrusted origin. Returns the number of frames that lost their position.
 pub(crate) fn judge_lead_in(results: &mut [FrameResult], seed_position: usize, fps: f64) -> usize {
+    let lost = judge_loss(results, seed_position, fps);
+    lost + judge_origin(results)
+}
+
+/// The first rule of the module: the stretch where the walker was lost,
+/// followed back from the seed, and every frame before it.
+fn judge_loss(results: &mut [FrameResult], seed_position: usize, fps: f64) -> usize {
     let needed = ((LOST_S * fps).round() as usize).max(MIN_LOST_FRAMES);
     let seed = seed_position.min(results.len());
     // The frame nearest the seed of the stretch in progress, and how many of
@@ -72,20 +89,40 @@ pub(crate) fn judge_lead_in(results: &mut [FrameResult], seed_position: usize, f
         }
     }
     let Some(cut) = cut else { return 0 };
-    let mut lost = 0;
-    for r in &mut results[..=cut] {
-        if matches!(r.judged.flag, WalkerFlag::Detected | WalkerFlag::Doubtful) {
-            r.measured.walker_px = None;
-            r.measured.axis_px_rad = None;
-            r.measured.refined = false;
-            r.measured.walker_m = None;
-            r.judged.flag = WalkerFlag::Missing;
-            r.judged.reason = Some(Reason::LostBeforeFound);
-            r.judged.confidence = 0.0;
-            lost += 1;
+    results[..=cut]
+        .iter_mut()
+        .filter(|r| matches!(r.judged.flag, WalkerFlag::Detected | WalkerFlag::Doubtful))
+        .map(|r| forget(r, Reason::LostBeforeFound))
+        .count()
+}
+
+/// The second rule: the doubtful frames off the body before the first
+/// trusted one.
+fn judge_origin(results: &mut [FrameResult]) -> usize {
+    let mut forgotten = 0;
+    for r in results.iter_mut() {
+        match (r.judged.flag, r.judged.reason) {
+            (WalkerFlag::Detected | WalkerFlag::Corrected, _) => break,
+            (WalkerFlag::Doubtful, Some(Reason::StillUnconfirmed)) => break,
+            (WalkerFlag::Doubtful, _) => {
+                forget(r, Reason::UntrustedOrigin);
+                forgotten += 1;
+            }
+            (WalkerFlag::Missing | WalkerFlag::Absent, _) => {}
         }
     }
-    lost
+    forgotten
+}
+
+/// Takes a frame's position away, for `reason`.
+fn forget(r: &mut FrameResult, reason: Reason) {
+    r.measured.walker_px = None;
+    r.measured.axis_px_rad = None;
+    r.measured.refined = false;
+    r.measured.walker_m = None;
+    r.judged.flag = WalkerFlag::Missing;
+    r.judged.reason = Some(reason);
+    r.judged.confidence = 0.0;
 }
 
 /// The mean frame rate of the results' times, frames per second (30 where
@@ -150,6 +187,25 @@ mod tests {
     }
 
     #[test]
+    fn the_first_frames_off_the_body_before_the_first_trusted_one_are_not_the_origin() {
+        let mut flags = vec![PART; 4];
+        flags.push((WalkerFlag::Missing, Some(Reason::NoWalkerFound)));
+        flags.push(FAINT);
+        flags.push(DETECTED);
+        flags.extend(vec![PART; 3]);
+        let mut results = run(&flags);
+        assert_eq!(judge_lead_in(&mut results, 6, 30.0), 5);
+        for r in &results[..6] {
+            assert_eq!(r.judged.flag, WalkerFlag::Missing, "frame {}", r.position);
+            assert!(r.measured.walker_px.is_none());
+        }
+        assert_eq!(results[0].judged.reason, Some(Reason::UntrustedOrigin));
+        assert_eq!(results[4].judged.reason, Some(Reason::NoWalkerFound));
+        // After the first trusted frame, doubtful frames stay.
+        assert!(results[7..].iter().all(|r| r.judged.flag == WalkerFlag::Doubtful));
+    }
+
+    #[test]
     fn a_walker_paused_or_fading_before_the_seed_is_kept() {
         // Still under the camera for 3 s, then seen in part for a second,
         // faint for less than half a second at a time.
@@ -168,6 +224,7 @@ mod tests {
 
     #[test]
     fn nothing_after_the_seed_is_touched_and_corrections_stay() {
+        // A correction first: the frames after it are not the origin.
         let mut flags = vec![(WalkerFlag::Corrected, None)];
         flags.extend(vec![FAINT; 40]);
         flags.extend(vec![DETECTED; 5]);
@@ -183,11 +240,13 @@ mod tests {
 
     #[test]
     fn the_frame_rate_sets_how_long_a_loss_is() {
-        let mut flags = vec![FAINT; 20];
+        let mut flags = vec![DETECTED];
+        flags.extend(vec![FAINT; 20]);
         flags.push(DETECTED);
-        // 20 faint frames: a loss at 30 fps (0.67 s), not at 60 fps (0.33 s).
-        assert_eq!(judge_lead_in(&mut run(&flags), 20, 30.0), 20);
-        assert_eq!(judge_lead_in(&mut run(&flags), 20, 60.0), 0);
+        // 20 faint frames: a loss at 30 fps (0.67 s), and the frame before
+        // it with it; not at 60 fps (0.33 s).
+        assert_eq!(judge_lead_in(&mut run(&flags), 21, 30.0), 21);
+        assert_eq!(judge_lead_in(&mut run(&flags), 21, 60.0), 0);
         assert!((frame_rate(&run(&flags)) - 30.0).abs() < 1e-9);
     }
 }

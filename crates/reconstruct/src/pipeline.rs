@@ -29,7 +29,7 @@ use crate::detect::DetectionParams;
 pub use crate::frame_result::{FrameResult, Judgement, Measurement, Truth, WalkerFlag};
 use crate::frames::FrameStore;
 use crate::fusion::{fuse, FusedPose, FusionParams, VisualStep};
-use crate::judge::{judge_fading, judge_size, judge_speed, judge_template, SizeKind, Sizes};
+use crate::judge::{judge_brief, judge_fading, judge_size, judge_speed, judge_template, SizeKind, Sizes};
 use crate::lead_in::{self, judge_lead_in};
 use crate::locate::{locate, Anchor, Evidence, LocateInput, Located};
 use crate::metrics::{camera_errors, path_length, walker_errors, CameraErrors, WalkerErrors};
@@ -610,6 +610,7 @@ pub fn reconstruct_with(
     judge_template(&mut results, &sizes, params.detection.min_template_score);
     judge_speed(&mut results, params.detection.max_speed_m_s);
     let fps = lead_in::frame_rate(&results);
+    judge_brief(&mut results, fps);
     if judge_lead_in(&mut results, located.seed_position, fps) > 0 {
         // The origin is the walker's first position: it moved.
         compose(&mut results, params.camera, &camera_model);

@@ -42,6 +42,11 @@ pub enum Reason {
     /// Before the walker was first found: followed back from there, it was
     /// lost (`lead_in`), so the frame has no position.
     LostBeforeFound,
+    /// Before the first frame whose position is trusted, and measured off
+    /// the walker's body: not the trajectory's origin (`lead_in`).
+    UntrustedOrigin,
+    /// Detected for a moment only, with doubtful frames on both sides.
+    BriefAmongDoubtful,
     /// A reason read from a file that this version does not name (written
     /// by a person or another version), kept as it was (each distinct text
     /// stored once for the process, at most `MAX_OTHER` of them).
@@ -50,7 +55,7 @@ pub enum Reason {
 
 /// Every reason the pipeline gives (all but `Other`): what a file's text is
 /// looked up in. A new reason goes here too.
-const NAMED: [Reason; 14] = [
+const NAMED: [Reason; 16] = [
     Reason::NoWalkerFound,
     Reason::Reacquired,
     Reason::SizeMismatch,
@@ -65,6 +70,8 @@ const NAMED: [Reason; 14] = [
     Reason::WeaklySeen,
     Reason::UnlikeTemplate,
     Reason::LostBeforeFound,
+    Reason::UntrustedOrigin,
+    Reason::BriefAmongDoubtful,
 ];
 
 impl Reason {
@@ -87,6 +94,10 @@ impl Reason {
             Reason::LostBeforeFound => {
                 "before the walker was first found: followed back from there, it was lost"
             }
+            Reason::UntrustedOrigin => {
+                "before the first trusted frame, measured off the walker's body: not the origin"
+            }
+            Reason::BriefAmongDoubtful => "detected only for a moment, between doubtful frames",
             Reason::Other(text) => text,
         }
     }
