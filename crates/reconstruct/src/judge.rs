@@ -211,8 +211,10 @@ pub(crate) fn judge_template(results: &mut [FrameResult], sizes: &[Option<Sizes>
 }
 
 /// Seconds on each side of a frame seen only in part whose detections are
-/// doubtful too (3 frames at 30 fps).
-const PART_MARGIN_S: f64 = 0.1;
+/// doubtful too (7 frames at 30 fps: before a walker of the floor's grey
+/// fades, its detection lags behind it on the part still seen for a few
+/// frames; 0.1 s left such frames 5 to 6 mm off reported `detected`).
+const PART_MARGIN_S: f64 = 0.25;
 
 /// Beside a stretch seen only in part, a walker measured under these
 /// fractions of its usual length or area is fading with it.
