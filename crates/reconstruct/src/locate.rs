@@ -38,7 +38,12 @@
 //!    row continue it, and only then the track (a blob of noise or floor
 //!    that wins a few frames' gate does not become the walker). Until then
 //!    the track stays; where the threshold detector still finds the walker
-//!    where it stood, that is the frame's walker.
+//!    where it stood, that is the frame's walker. A faint motion (under 1.5
+//!    `k_noise`) or a faint blob (confidence under 0.5) moves or holds the
+//!    track but does not renew its trust: in a floor that hides the walker
+//!    such things are found near any prediction, and a track carried on by
+//!    them would never grow into the whole-frame search that finds the
+//!    walker again.
 //! 4. **The appearance model** learned from the run: the median area and
 //!    contrast of the motion detections; a detection whose area is off by
 //!    more than `max_area_ratio` is doubtful, and a motion candidate fainter
@@ -228,6 +233,13 @@ struct Challenger {
 /// A track that jumps is trusted again after this many motion detections
 /// in a row that continue it.
 const CONFIRM_FRAMES: u32 = 3;
+
+/// A motion candidate under this many times `k_noise` is faint (the
+/// judgement's confidence under 0.5).
+const FAINT_STRENGTH: f64 = 1.5;
+
+/// A blob found by its looks with a confidence under this is faint.
+const FAINT_CONFIDENCE: f64 = 0.5;
 
 /// A walker's usual pace, for what continues a track, m/s (Atta: 1.7 cm/s,
 /// an isopod 2.9 cm/s); the gate allows `gate_speed_m_s`.
@@ -662,9 +674,14 @@ impl<'a> Locator<'a> {
                 None
             };
             if area_ok || lost {
+                // A faint motion moves the track but does not renew its
+                // trust: the gate keeps growing from the last clear one, so
+                // a track carried on by noise in a floor that hides the
+                // walker ends in a search of the whole frame.
+                let faint = !lost && c.strength < FAINT_STRENGTH * k_noise;
                 *track = Track {
                     ground_m: here_m,
-                    time_s,
+                    time_s: if faint { track.time_s } else { time_s },
                     confirmed: doubtful.is_none(),
                     streak,
                     challenger: None,
@@ -703,7 +720,10 @@ impl<'a> Locator<'a> {
         let found = self.appearance_at(k, predicted, reach_px)?;
         let Some(found) = found else { return Ok(None) };
         let still = found.position_px.distance(predicted) <= 0.35 * length_px;
-        if still {
+        // A faint blob where the walker stood holds the track but does not
+        // renew its trust (see the faint motion above): in a floor that
+        // hides the walker one is found near any prediction.
+        if still && found.confidence >= FAINT_CONFIDENCE {
             track.time_s = self.input.times_s[k];
         }
         let doubtful = if !still {
