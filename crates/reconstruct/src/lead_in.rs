@@ -18,13 +18,15 @@
 //! fading for a few frames is kept.
 //!
 //! **The origin.** Then the first frames, up to the first one `detected`
-//! or corrected, that are doubtful for a reason that puts the position off
-//! the body (seen in part, beside such frames, away from the track, faint,
-//! unlike the template, too fast: every reason but "still, not yet seen
-//! moving", whose position is the walker's) lose their position too, with
-//! their own reason: the first position is the trajectory's origin, and a
-//! walker measured 6 px off its centre there (half of it over floor of its
-//! own grey) moves every later position by as much.
+//! or corrected, lose their position too, with their own reason, while
+//! they are doubtful for a reason that puts the position off the body
+//! (seen in part, beside such frames, faint, unlike the template, with
+//! something else, a jump, a motion away from the track, re-acquired, of
+//! the wrong size) or, doubtful only as unconfirmed (found by its looks,
+//! detected for a moment), lie further from the next frame's position than
+//! a walker goes at its usual pace: the first position is the trajectory's origin, and a walker
+//! measured 6 px off its centre there (half of it over floor of its own
+//! grey) moves every later position by as much.
 //!
 //! Cost: one pass back from the seed and one forward from the first frame,
 //! `O(seed)`.
@@ -57,10 +59,16 @@ fn not_seen(reason: Option<Reason>) -> bool {
 
 /// Applies the module's two rules: the loss before `seed_position` (frame
 /// positions, in order; `fps` sets how many frames `LOST_S` is), then the
-/// untrusted origin. Returns the number of frames that lost their position.
-pub(crate) fn judge_lead_in(results: &mut [FrameResult], seed_position: usize, fps: f64) -> usize {
+/// untrusted origin (`length_m`: the walker's body length). Returns the
+/// number of frames that lost their position.
+pub(crate) fn judge_lead_in(
+    results: &mut [FrameResult],
+    seed_position: usize,
+    fps: f64,
+    length_m: f64,
+) -> usize {
     let lost = judge_loss(results, seed_position, fps);
-    lost + judge_origin(results)
+    lost + judge_origin(results, length_m)
 }
 
 /// The first rule of the module: the stretch where the walker was lost,
@@ -96,23 +104,73 @@ fn judge_loss(results: &mut [FrameResult], seed_position: usize, fps: f64) -> us
         .count()
 }
 
-/// The second rule: the doubtful frames off the body before the first
-/// trusted one.
-fn judge_origin(results: &mut [FrameResult]) -> usize {
+/// Whether a doubtful frame's reason says its position may be off the body
+/// (seen in part, beside such frames, faint, unlike the walker, with
+/// something else, a jump, a motion away from the track, a re-acquisition,
+/// a motion of the wrong size: on a walker at the limit of contrast these
+/// were 5 to 9 px off), rather than only unconfirmed (the walker found by
+/// its looks, where it stood or a little further on; detected for a
+/// moment), where the position is the walker's but its trust is not.
+fn off_body(reason: Option<Reason>) -> bool {
+    matches!(
+        reason,
+        Some(
+            Reason::AwayUnconfirmed
+                | Reason::Reacquired
+                | Reason::SizeMismatch
+                | Reason::SmallerThanUsual
+                | Reason::ShorterThanUsual
+                | Reason::BesideSeenInPart
+                | Reason::WeaklySeen
+                | Reason::UnlikeTemplate
+                | Reason::LargerThanWalker
+                | Reason::TooFast
+        )
+    )
+}
+
+/// The second rule: the first frames, up to the first trusted one, lose
+/// their position while it is off the body, or while it is only
+/// unconfirmed and not where the next frame's puts the walker (further
+/// than a walker at its usual pace, `USUAL_SPEED_M_S`, goes in the time,
+/// plus `ORIGIN_TOLERANCE_LENGTHS` of its `length_m`).
+fn judge_origin(results: &mut [FrameResult], length_m: f64) -> usize {
     let mut forgotten = 0;
-    for r in results.iter_mut() {
-        match (r.judged.flag, r.judged.reason) {
-            (WalkerFlag::Detected | WalkerFlag::Corrected, _) => break,
-            (WalkerFlag::Doubtful, Some(Reason::StillUnconfirmed)) => break,
-            (WalkerFlag::Doubtful, _) => {
-                forget(r, Reason::UntrustedOrigin);
-                forgotten += 1;
+    for k in 0..results.len() {
+        let r = &results[k];
+        let doubtful = match r.judged.flag {
+            WalkerFlag::Detected | WalkerFlag::Corrected => break,
+            WalkerFlag::Missing | WalkerFlag::Absent => continue,
+            WalkerFlag::Doubtful => r,
+        };
+        if !off_body(doubtful.judged.reason) {
+            let next = results.get(k + 1).filter(|n| n.measured.walker_m.is_some());
+            let consistent = match (doubtful.measured.walker_m, next) {
+                (Some(here), Some(next)) => {
+                    let reach_m = USUAL_SPEED_M_S * (next.time_s - doubtful.time_s).abs()
+                        + ORIGIN_TOLERANCE_LENGTHS * length_m;
+                    next.measured
+                        .walker_m
+                        .is_some_and(|p| p.distance(here) <= reach_m)
+                }
+                _ => false,
+            };
+            if consistent {
+                break;
             }
-            (WalkerFlag::Missing | WalkerFlag::Absent, _) => {}
         }
+        forget(&mut results[k], Reason::UntrustedOrigin);
+        forgotten += 1;
     }
     forgotten
 }
+
+/// A walker's usual pace, m/s (`locate`'s).
+const USUAL_SPEED_M_S: f64 = 0.04;
+
+/// How far beyond its usual pace an unconfirmed first position may lie from
+/// the next one and still be the origin, body lengths.
+const ORIGIN_TOLERANCE_LENGTHS: f64 = 0.1;
 
 /// Takes a frame's position away, for `reason`.
 fn forget(r: &mut FrameResult, reason: Reason) {
@@ -150,12 +208,17 @@ mod tests {
             .map(|(k, &(flag, reason))| {
                 let mut r = test_frame(k, 30.0);
                 r.measured.walker_px = (flag != WalkerFlag::Missing).then_some(Vec2::new(k as f64, 0.0));
+                // 1 mm a frame: 30 mm/s, under the usual pace.
+                r.measured.walker_m = r.measured.walker_px.map(|p| p * 1e-3);
                 r.judged.flag = flag;
                 r.judged.reason = reason;
                 r
             })
             .collect()
     }
+
+    /// The walker's body length in the tests, metres.
+    const LENGTH_M: f64 = 0.012;
 
     const DETECTED: (WalkerFlag, Option<Reason>) = (WalkerFlag::Detected, None);
     const FAINT: (WalkerFlag, Option<Reason>) = (WalkerFlag::Doubtful, Some(Reason::WeaklySeen));
@@ -174,7 +237,7 @@ mod tests {
         flags.extend(vec![PART; 4]);
         flags.extend(vec![DETECTED; 16]);
         let mut results = run(&flags);
-        let lost = judge_lead_in(&mut results, 50, 30.0);
+        let lost = judge_lead_in(&mut results, 50, 30.0, LENGTH_M);
         assert_eq!(lost, 44);
         for r in &results[..44] {
             assert_eq!(r.judged.flag, WalkerFlag::Missing, "frame {}", r.position);
@@ -194,7 +257,7 @@ mod tests {
         flags.push(DETECTED);
         flags.extend(vec![PART; 3]);
         let mut results = run(&flags);
-        assert_eq!(judge_lead_in(&mut results, 6, 30.0), 5);
+        assert_eq!(judge_lead_in(&mut results, 6, 30.0, LENGTH_M), 5);
         for r in &results[..6] {
             assert_eq!(r.judged.flag, WalkerFlag::Missing, "frame {}", r.position);
             assert!(r.measured.walker_px.is_none());
@@ -203,6 +266,22 @@ mod tests {
         assert_eq!(results[4].judged.reason, Some(Reason::NoWalkerFound));
         // After the first trusted frame, doubtful frames stay.
         assert!(results[7..].iter().all(|r| r.judged.flag == WalkerFlag::Doubtful));
+    }
+
+    #[test]
+    fn an_unconfirmed_first_frame_is_the_origin_where_the_next_agrees() {
+        const AWAY: (WalkerFlag, Option<Reason>) = (WalkerFlag::Doubtful, Some(Reason::StillAway));
+        let flags = [AWAY, AWAY, AWAY, DETECTED];
+        // One millimetre a frame: frame 0 is the origin.
+        let mut results = run(&flags);
+        assert_eq!(judge_lead_in(&mut results, 3, 30.0, LENGTH_M), 0);
+        // Frame 0 measured 4 mm off: more than 1.3 mm at the usual pace plus
+        // 1.2 mm from frame 1's; frame 1 is the origin.
+        let mut results = run(&flags);
+        results[0].measured.walker_m = Some(Vec2::new(-0.003, 0.0));
+        assert_eq!(judge_lead_in(&mut results, 3, 30.0, LENGTH_M), 1);
+        assert_eq!(results[0].judged.reason, Some(Reason::UntrustedOrigin));
+        assert_eq!(results[1].judged.flag, WalkerFlag::Doubtful);
     }
 
     #[test]
@@ -218,7 +297,7 @@ mod tests {
         flags.extend(vec![DETECTED; 10]);
         let mut results = run(&flags);
         let before = results.clone();
-        assert_eq!(judge_lead_in(&mut results, flags.len() - 5, 30.0), 0);
+        assert_eq!(judge_lead_in(&mut results, flags.len() - 5, 30.0, LENGTH_M), 0);
         assert_eq!(results, before);
     }
 
@@ -230,12 +309,12 @@ mod tests {
         flags.extend(vec![DETECTED; 5]);
         flags.extend(vec![FAINT; 40]);
         let mut results = run(&flags);
-        assert_eq!(judge_lead_in(&mut results, 41, 30.0), 40);
+        assert_eq!(judge_lead_in(&mut results, 41, 30.0, LENGTH_M), 40);
         assert_eq!(results[0].judged.flag, WalkerFlag::Corrected);
         assert!(results[41..].iter().all(|r| r.judged.flag != WalkerFlag::Missing));
         // A seed at the first frame has nothing before it.
         let mut results = run(&flags);
-        assert_eq!(judge_lead_in(&mut results, 0, 30.0), 0);
+        assert_eq!(judge_lead_in(&mut results, 0, 30.0, LENGTH_M), 0);
     }
 
     #[test]
@@ -245,8 +324,8 @@ mod tests {
         flags.push(DETECTED);
         // 20 faint frames: a loss at 30 fps (0.67 s), and the frame before
         // it with it; not at 60 fps (0.33 s).
-        assert_eq!(judge_lead_in(&mut run(&flags), 21, 30.0), 21);
-        assert_eq!(judge_lead_in(&mut run(&flags), 21, 60.0), 0);
+        assert_eq!(judge_lead_in(&mut run(&flags), 21, 30.0, LENGTH_M), 21);
+        assert_eq!(judge_lead_in(&mut run(&flags), 21, 60.0, LENGTH_M), 0);
         assert!((frame_rate(&run(&flags)) - 30.0).abs() < 1e-9);
     }
 }

@@ -611,7 +611,8 @@ pub fn reconstruct_with(
     judge_speed(&mut results, params.detection.max_speed_m_s);
     let fps = lead_in::frame_rate(&results);
     judge_brief(&mut results, fps);
-    if judge_lead_in(&mut results, located.seed_position, fps) > 0 {
+    let length_m = located.length_px * camera_model.m_per_px;
+    if judge_lead_in(&mut results, located.seed_position, fps, length_m) > 0 {
         // The origin is the walker's first position: it moved.
         compose(&mut results, params.camera, &camera_model);
     }
