@@ -111,7 +111,13 @@ pub const MAX_REDUCED_CHI2: f64 = 10.0;
 /// model fits (the reasons of both in the message).
 pub fn fit_gls(inputs: &[GlsInput], range: (usize, usize), dt_s: f64) -> Result<GlsFit, AnalysisError> {
     let data = Data::new(inputs, range, dt_s)?;
-    let refused = match fit_model(&data, MsdModel::PowerLaw) {
+    // The sharpest metric first; where the power law is refused with it,
+    // again with the coarser ridge (the data's last digits, which the
+    // sharp metric weighs, can refuse a straight walk of 10^5 points: 1 of
+    // 200, reduced chi-square 32).
+    let refused = match fit_model(&data, MsdModel::PowerLaw, SHARP_RIDGE)
+        .or_else(|_| fit_model(&data, MsdModel::PowerLaw, COARSE_RIDGE))
+    {
         Ok(fit) => return Ok(fit),
         Err(why) => why,
     };
@@ -119,7 +125,7 @@ pub fn fit_gls(inputs: &[GlsInput], range: (usize, usize), dt_s: f64) -> Result<
     if data.lags.len() <= MsdModel::Crossover.parameters() {
         return Err(degenerate(&refused));
     }
-    match fit_model(&data, MsdModel::Crossover) {
+    match fit_model(&data, MsdModel::Crossover, SHARP_RIDGE) {
         Ok(fit) => Ok(GlsFit {
             power_law_refused: Some(refused),
             ..fit
@@ -198,7 +204,7 @@ impl<'a> Data<'a> {
 
 /// Fits `model` by GLS, re-weighting until gamma settles; the reason where
 /// it fails or the data refuse it.
-fn fit_model(d: &Data, model: MsdModel) -> Result<GlsFit, String> {
+fn fit_model(d: &Data, model: MsdModel, first_ridge: f64) -> Result<GlsFit, String> {
     let mut theta = match model {
         MsdModel::PowerLaw => start_from_ols(&d.t, &d.y)?,
         MsdModel::Crossover => start_crossover(d)?,
@@ -220,31 +226,12 @@ fn fit_model(d: &Data, model: MsdModel) -> Result<GlsFit, String> {
     };
     let mut iterations = 0;
     let mut fit;
+    let mut settled;
     loop {
         iterations += 1;
-        let mean: Vec<f64> = d.t.iter().map(|&t| theta_cov.msd(t)).collect();
-        let (rest, scale_part) = ensemble_covariance(d.inputs, &d.lags, &d.below, theta_cov, d.dt_s);
-        let w: Vec<f64> = scale_part.iter().zip(&mean).map(|(v, m)| v / m).collect();
-        // Without noise a straight walk of known velocity has no
-        // fluctuation left (`R` zero): the first estimate's, offset 0.
-        let metric = match cholesky(&log_covariance(&rest, &mean)) {
-            Ok(chol) => Metric::new(chol, &w),
-            Err(_) => {
-                let whole: Vec<Vec<f64>> = rest
-                    .iter()
-                    .enumerate()
-                    .map(|(a, row)| {
-                        row.iter()
-                            .enumerate()
-                            .map(|(b, v)| v + scale_part[a] * scale_part[b])
-                            .collect()
-                    })
-                    .collect();
-                Metric::new(cholesky(&log_covariance(&whole, &mean))?, &vec![0.0; w.len()])
-            }
-        };
+        let metric = metric_at(d, theta_cov, first_ridge)?;
         fit = marquardt(&metric, d, model, theta)?;
-        let settled = (fit.theta.gamma - theta.gamma).abs() < 1e-7;
+        settled = (fit.theta.gamma - theta.gamma).abs() < 1e-7;
         theta = fit.theta;
         // The covariance's own scale from the data: the fit leaves `ln K`
         // free along the walk's random overall scale (where the split puts
@@ -278,6 +265,16 @@ fn fit_model(d: &Data, model: MsdModel) -> Result<GlsFit, String> {
         if settled || iterations == MAX_ITERATIONS {
             break;
         }
+    }
+    // An estimate that has not settled is judged by its own covariance, not
+    // by the previous estimate's it was fitted with: a walk with pauses
+    // swung between gamma 3 and 2.006, and the covariance of the one made
+    // the other's misfit (three times the MSD at 30 s) look like a reduced
+    // chi-square of 0.5.
+    if !settled {
+        let metric = metric_at(d, theta_cov, first_ridge)?;
+        fit.chi2 =
+            chi2_at(&metric, d, theta).ok_or_else(|| "the model is not positive at every lag".to_string())?;
     }
     let (lo, hi) = (d.range.0, d.range.1);
     if theta.gamma <= GAMMA_MIN + 1e-6 || theta.gamma >= GAMMA_MAX - 1e-6 {
@@ -404,6 +401,51 @@ impl Metric {
             |v: &[f64], vu: f64| -> Vec<f64> { v.iter().zip(&self.unit).map(|(x, u)| x - vu * u).collect() };
         dot(&across(a, au), &across(b, bu)) + self.along * au * bu
     }
+}
+
+/// The inverse covariance of `ln TAMSD` at the data's lags for the walk
+/// `theta_cov` describes (`R + w w^T`, or the whole covariance where `R`
+/// alone is not positive definite).
+fn metric_at(d: &Data, theta_cov: Theta, first_ridge: f64) -> Result<Metric, String> {
+    let mean: Vec<f64> = d.t.iter().map(|&t| theta_cov.msd(t)).collect();
+    let (rest, scale_part) = ensemble_covariance(d.inputs, &d.lags, &d.below, theta_cov, d.dt_s);
+    let w: Vec<f64> = scale_part.iter().zip(&mean).map(|(v, m)| v / m).collect();
+    // Without noise a straight walk of known velocity has no fluctuation
+    // left (`R` zero): the first estimate's, offset 0.
+    match cholesky(&log_covariance(&rest, &mean), first_ridge) {
+        Ok(chol) => Ok(Metric::new(chol, &w)),
+        Err(_) => {
+            let whole: Vec<Vec<f64>> = rest
+                .iter()
+                .enumerate()
+                .map(|(a, row)| {
+                    row.iter()
+                        .enumerate()
+                        .map(|(b, v)| v + scale_part[a] * scale_part[b])
+                        .collect()
+                })
+                .collect();
+            Ok(Metric::new(
+                cholesky(&log_covariance(&whole, &mean), first_ridge)?,
+                &vec![0.0; w.len()],
+            ))
+        }
+    }
+}
+
+/// The whitened residual sum of squares of `theta` against the data in
+/// `metric`; `None` where the model is not positive at every lag.
+fn chi2_at(metric: &Metric, d: &Data, theta: Theta) -> Option<f64> {
+    let r: Vec<f64> =
+        d.t.iter()
+            .zip(&d.log_y)
+            .map(|(&t, ly)| {
+                let m = theta.msd(t);
+                (m > 0.0).then(|| ly - m.ln())
+            })
+            .collect::<Option<_>>()?;
+    let white = metric.whiten(&r);
+    Some(metric.inner(&white, &white))
 }
 
 /// A fit at fixed weights: the parameters, their covariance (in
@@ -608,17 +650,34 @@ fn start_from_ols(t: &[f64], y: &[f64]) -> Result<Theta, String> {
 const GAMMA_MIN: f64 = 0.01;
 const GAMMA_MAX: f64 = 3.0;
 
+/// The ridge the Cholesky factor tries first: a straight walk's noise
+/// (its covariance once the random velocity is split off) is nearly the
+/// same at every lag, the lags' correlation matrix within 1e-12 of
+/// singular, and its information on gamma is in what sets them apart: a
+/// ridge of 1e-12 there made the interval of 10^5-point straight walks
+/// three spreads wide (coverage 100 %) and the estimate three times less
+/// precise than this one (docs/analysis.md, straight motion).
+const SHARP_RIDGE: f64 = 1e-15;
+
+/// The first ridge of the retry where the sharp metric refuses the power
+/// law (the first ridge before [`SHARP_RIDGE`] was).
+const COARSE_RIDGE: f64 = 1e-12;
+
 /// Lower Cholesky factor of `c`, through its correlation matrix with a tiny
-/// ridge: neighbouring lags are nearly collinear, and a straight walk's
-/// TAMSD covariance is nearly of rank one, its variances spanning many
-/// decades, so the ridge is relative to each lag's own variance.
-fn cholesky(c: &[Vec<f64>]) -> Result<Vec<Vec<f64>>, String> {
+/// ridge, `first_ridge` or the next larger one that succeeds: neighbouring
+/// lags are nearly collinear, and a straight walk's TAMSD covariance is
+/// nearly of rank one, its variances spanning many decades, so the ridge is
+/// relative to each lag's own variance.
+fn cholesky(c: &[Vec<f64>], first_ridge: f64) -> Result<Vec<Vec<f64>>, String> {
     let k = c.len();
     let sd: Vec<f64> = (0..k).map(|i| c[i][i].sqrt()).collect();
     if !sd.iter().all(|&s| config::limits::positive(s).is_ok()) {
         return Err("the MSD's covariance is zero or not finite".into());
     }
-    for ridge in [1e-12, 1e-9, 1e-6, 1e-4] {
+    for ridge in [SHARP_RIDGE, COARSE_RIDGE, 1e-9, 1e-6, 1e-4]
+        .into_iter()
+        .filter(|&r| r >= first_ridge)
+    {
         let mut l = vec![vec![0.0; k]; k];
         let mut ok = true;
         'rows: for i in 0..k {

@@ -75,8 +75,7 @@ fn gls(t: Trajectory, lag_range_s: Option<(f64, f64)>) -> Report {
 
 /// One walk's GLS fit over the default range: `Some(covered)` where it is
 /// the crossover (its interval holding the long-time gamma 1, or not),
-/// `None` where it fell back to OLS (with the reason) or one power law was
-/// accepted.
+/// `None` where it fell back to OLS (with the reason).
 fn crossover_fit(seed: u64, pauses: bool) -> Option<bool> {
     let r = gls(ant(seed, POINTS, pauses), None);
     let fit = &r.gamma_fit;
@@ -84,15 +83,14 @@ fn crossover_fit(seed: u64, pauses: bool) -> Option<bool> {
     match (&fit.gls, &fit.note) {
         (Some(g), None) => {
             assert!(g.reduced_chi2 <= analysis::gls::MAX_REDUCED_CHI2, "{fit:?}");
-            if g.model == MsdModel::PowerLaw {
-                // A few walks pass for straight (gamma 2 within its band),
-                // whose covariance lets the bend through: docs/analysis.md.
-                println!(
-                    "seed {seed}: one power law accepted, gamma {:.3} +- {:.3}",
-                    g.gamma, g.gamma_stderr
-                );
-                return None;
-            }
+            // Before unsettled fits were judged by their own covariance, one
+            // of these (seed 7, pauses) passed for one power law of gamma
+            // 2.006, missing the MSD at 30 s threefold (docs/analysis.md).
+            assert_eq!(
+                g.model,
+                MsdModel::Crossover,
+                "one power law accepted over the crossover: {fit:?}"
+            );
             let refused = g.power_law_refused.as_deref().unwrap_or_default();
             assert!(refused.contains("power law"), "{fit:?}");
             assert!(lo < r.gamma && r.gamma < hi && hi - lo < 2.0, "{fit:?}");
