@@ -8,19 +8,13 @@
 //! with the covariance those points have when the walk is a Gaussian process
 //! with stationary increments whose structure function is that model (exact
 //! for Brownian and fractional Brownian motion with noise, asymptotically for
-//! a correlated random walk; [`crate::gls_covariance`]), iterated until gamma
-//! settles. The covariance of the estimate, `(J^T C^-1 J)^-1`, gives the
-//! interval. Where the data refuse one power law over the lags (a persistent
-//! walk's crossover from ballistic to diffusive), the crossover model
-//! `offset + K t^gamma g(t / tau)^(2 - gamma)` ([`crate::msd_model`]) is
-//! fitted the same way, gamma its long-time exponent.
+//! a correlated random walk), iterated until gamma settles. The covariance of
+//! the estimate, `(J^T C^-1 J)^-1`, gives the interval.
 
 use serde::Serialize;
 
 use crate::error::AnalysisError;
 use crate::gamma::log_spaced_lags;
-use crate::gls_covariance::{covariance_entry, ensemble_covariance, Structure, COVARIANCE_GAMMA_MAX};
-use crate::msd_model::{crossover_g, crossover_log_slope, MsdModel, Theta};
 
 /// Lags per decade fitted by GLS: the covariance carries the information
 /// that more points would add, and nearer lags are almost collinear.
@@ -42,14 +36,10 @@ pub struct GlsInput<'a> {
     pub points: usize,
 }
 
-/// The GLS fit of `MSD(t) = offset + K t^gamma`, or of the crossover
-/// `offset + K t^gamma g(t / tau)^(2 - gamma)` where the power law is refused.
+/// The GLS fit of `MSD(t) = offset + K t^gamma`.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct GlsFit {
-    /// The model fitted (`power-law`, or `crossover` where the data refused
-    /// the power law: `power_law_refused` says why).
-    pub model: MsdModel,
-    /// The MSD exponent (the crossover's: the long-time one, past `tau`).
+    /// The MSD exponent.
     pub gamma: f64,
     /// Its standard error from the model covariance.
     pub gamma_stderr: f64,
@@ -60,14 +50,6 @@ pub struct GlsFit {
     pub offset_m2: f64,
     /// Standard error of the offset, m^2.
     pub offset_stderr_m2: f64,
-    /// The crossover time `tau`, seconds (`crossover` only): ballistic below
-    /// it, `t^gamma` well above (a correlated random walk's persistence time
-    /// at gamma 1).
-    pub tau_s: Option<f64>,
-    /// Standard error of `tau`, seconds (`crossover` only).
-    pub tau_stderr_s: Option<f64>,
-    /// Why one power law was refused over these lags (`crossover` only).
-    pub power_law_refused: Option<String>,
     /// The lags fitted, steps.
     pub lags: Vec<usize>,
     /// Re-weightings until gamma settled.
@@ -76,27 +58,9 @@ pub struct GlsFit {
     /// (near 1 when the model and its covariance describe the data).
     pub reduced_chi2: f64,
     /// The chance of a whitened residual at least that large were the walk
-    /// the fitted model: `P(chi^2_dof > reduced_chi2 * dof)`, `dof` the
-    /// lags less the model's parameters (3, or 4 for the crossover; tiny:
-    /// the model does not describe the MSD over the lags).
+    /// the fitted power law: `P(chi^2_dof > reduced_chi2 * dof)`, `dof` the
+    /// lags less 3 (tiny: the MSD is not one power law over the lags).
     pub p_value: f64,
-}
-
-impl GlsFit {
-    /// The fitted model's MSD at lag `t_s` seconds, m^2 (the line drawn over
-    /// the measured MSD).
-    pub fn msd_at(&self, t_s: f64) -> f64 {
-        self.theta().msd(t_s)
-    }
-
-    fn theta(&self) -> Theta {
-        Theta {
-            offset: self.offset_m2,
-            prefactor: self.prefactor,
-            gamma: self.gamma,
-            tau_s: self.tau_s,
-        }
-    }
 }
 
 /// The largest reduced chi-square of a fit [`fit_gls`] returns: the model
@@ -104,121 +68,44 @@ impl GlsFit {
 pub const MAX_REDUCED_CHI2: f64 = 10.0;
 
 /// Fits `offset + K t^gamma` to the ensemble mean of `inputs`' TAMSD at
-/// log-spaced lags from `range.0` to `range.1` steps of `dt_s` seconds; where
-/// that power law fails or is refused (reduced chi-square over
-/// [`MAX_REDUCED_CHI2`], gamma at the edge of its range), the crossover
-/// model over the same lags. Fails with fewer than 4 lags, or when neither
-/// model fits (the reasons of both in the message).
+/// log-spaced lags from `range.0` to `range.1` steps of `dt_s` seconds.
+/// Fails with fewer than 4 lags, or when no increasing power law fits.
 pub fn fit_gls(inputs: &[GlsInput], range: (usize, usize), dt_s: f64) -> Result<GlsFit, AnalysisError> {
-    let data = Data::new(inputs, range, dt_s)?;
-    // The sharpest metric first; where the power law is refused with it,
-    // again with the coarser ridge (the data's last digits, which the
-    // sharp metric weighs, can refuse a straight walk of 10^5 points: 1 of
-    // 200, reduced chi-square 32).
-    let refused = match fit_model(&data, MsdModel::PowerLaw, SHARP_RIDGE)
-        .or_else(|_| fit_model(&data, MsdModel::PowerLaw, COARSE_RIDGE))
-    {
-        Ok(fit) => return Ok(fit),
-        Err(why) => why,
-    };
-    // The crossover needs a degree of freedom beyond its four parameters.
-    if data.lags.len() <= MsdModel::Crossover.parameters() {
-        return Err(degenerate(&refused));
+    let lags = log_spaced_lags(range.0, range.1, GLS_LAGS_PER_DECADE);
+    let shortest = inputs
+        .iter()
+        .map(|i| i.points)
+        .min()
+        .ok_or(AnalysisError::Empty)?;
+    if lags.len() < 4 || range.1 >= shortest || inputs.iter().any(|i| i.tamsd_by_lag.len() <= range.1) {
+        return Err(AnalysisError::param(
+            "lag_range",
+            format!("{}:{} steps", range.0, range.1),
+            format!(
+                "a GLS fit of gamma needs at least 4 distinct lags inside the shortest trajectory ({shortest} points)"
+            ),
+        ));
     }
-    match fit_model(&data, MsdModel::Crossover, SHARP_RIDGE) {
-        Ok(fit) => Ok(GlsFit {
-            power_law_refused: Some(refused),
-            ..fit
-        }),
-        Err(why) => Err(degenerate(&format!(
-            "{refused}; nor does a crossover from ballistic to a power law (offset + K t^gamma g(t/tau)^(2-gamma)): {why}"
-        ))),
+    let n = inputs.len() as f64;
+    let mean_at = |k: usize| inputs.iter().map(|i| i.tamsd_by_lag[k]).sum::<f64>() / n;
+    let y: Vec<f64> = lags.iter().map(|&l| mean_at(l)).collect();
+    let t: Vec<f64> = lags.iter().map(|&l| l as f64 * dt_s).collect();
+    // Below the fit range the structure function is the measured TAMSD (the
+    // model need not hold there: ballistic or noisy short lags).
+    let below: Vec<f64> = (0..range.0).map(mean_at).collect();
+    if y.iter().any(|&v| config::limits::positive(v).is_err()) {
+        return Err(degenerate(
+            "the MSD is zero at a fitted lag (a walker that does not move)",
+        ));
     }
-}
-
-/// The measured MSD at the fitted lags, and what the covariance needs.
-struct Data<'a> {
-    inputs: &'a [GlsInput<'a>],
-    range: (usize, usize),
-    dt_s: f64,
-    lags: Vec<usize>,
-    /// The lags, seconds.
-    t: Vec<f64>,
-    /// The ensemble-mean TAMSD at `lags`, m^2, and its logarithm.
-    y: Vec<f64>,
-    log_y: Vec<f64>,
-    /// The ensemble-mean TAMSD below the fit range (lags 0 .. range.0).
-    below: Vec<f64>,
-    /// Straight motion's noise, `(4 MSD(1) - MSD(2)) / 3` (where the power
-    /// law cancels at gamma 2), at least 0, m^2.
-    straight_noise_m2: f64,
-}
-
-impl<'a> Data<'a> {
-    fn new(inputs: &'a [GlsInput<'a>], range: (usize, usize), dt_s: f64) -> Result<Data<'a>, AnalysisError> {
-        let lags = log_spaced_lags(range.0, range.1, GLS_LAGS_PER_DECADE);
-        let shortest = inputs
-            .iter()
-            .map(|i| i.points)
-            .min()
-            .ok_or(AnalysisError::Empty)?;
-        if lags.len() < 4 || range.1 >= shortest || inputs.iter().any(|i| i.tamsd_by_lag.len() <= range.1) {
-            return Err(AnalysisError::param(
-                "lag_range",
-                format!("{}:{} steps", range.0, range.1),
-                format!(
-                    "a GLS fit of gamma needs at least 4 distinct lags inside the shortest trajectory ({shortest} points)"
-                ),
-            ));
-        }
-        let n = inputs.len() as f64;
-        let mean_at = |k: usize| inputs.iter().map(|i| i.tamsd_by_lag[k]).sum::<f64>() / n;
-        let y: Vec<f64> = lags.iter().map(|&l| mean_at(l)).collect();
-        if y.iter().any(|&v| config::limits::positive(v).is_err()) {
-            return Err(degenerate(
-                "the MSD is zero at a fitted lag (a walker that does not move)",
-            ));
-        }
-        Ok(Data {
-            inputs,
-            range,
-            dt_s,
-            t: lags.iter().map(|&l| l as f64 * dt_s).collect(),
-            log_y: y.iter().map(|v| v.ln()).collect(),
-            // Below the fit range the structure function is the measured
-            // TAMSD (the model need not hold there: ballistic or noisy
-            // short lags).
-            below: (0..range.0).map(mean_at).collect(),
-            straight_noise_m2: ((4.0 * mean_at(1) - mean_at(2)) / 3.0).max(0.0),
-            lags,
-            y,
-        })
-    }
-
-    /// The range `ln tau` is searched in: two decades either side of the
-    /// fitted lags.
-    fn ln_tau_bounds(&self) -> (f64, f64) {
-        ((self.t[0] / 100.0).ln(), (100.0 * self.t[self.t.len() - 1]).ln())
-    }
-}
-
-/// Fits `model` by GLS, re-weighting until gamma settles; the reason where
-/// it fails or the data refuse it.
-fn fit_model(d: &Data, model: MsdModel, first_ridge: f64) -> Result<GlsFit, String> {
-    let mut theta = match model {
-        MsdModel::PowerLaw => start_from_ols(&d.t, &d.y)?,
-        MsdModel::Crossover => start_crossover(d)?,
-    };
-    // Straight motion's covariance (below) is the power law's: a crossover
-    // is by definition not straight.
-    let straight = model == MsdModel::PowerLaw;
-    let band = crate::gamma::MIN_REGIME_BAND;
+    let log_y: Vec<f64> = y.iter().map(|v| v.ln()).collect();
+    let mut theta = start_from_ols(&t, &y)?;
     // The log-log line's gamma has no error yet: near 2 it starts from
     // straight motion's covariance.
-    let mut theta_cov = if straight && theta.gamma >= COVARIANCE_GAMMA_MAX - band {
+    let mut theta_cov = if theta.gamma >= COVARIANCE_GAMMA_MAX - crate::gamma::MIN_REGIME_BAND {
         Theta {
             gamma: COVARIANCE_GAMMA_MAX,
-            offset: d.straight_noise_m2,
+            offset: ((4.0 * mean_at(1) - mean_at(2)) / 3.0).max(0.0),
             ..theta
         }
     } else {
@@ -226,12 +113,31 @@ fn fit_model(d: &Data, model: MsdModel, first_ridge: f64) -> Result<GlsFit, Stri
     };
     let mut iterations = 0;
     let mut fit;
-    let mut settled;
     loop {
         iterations += 1;
-        let metric = metric_at(d, theta_cov, first_ridge)?;
-        fit = marquardt(&metric, d, model, theta)?;
-        settled = (fit.theta.gamma - theta.gamma).abs() < 1e-7;
+        let mean = model(theta_cov, &t);
+        let (rest, scale_part) = ensemble_covariance(inputs, &lags, &below, theta_cov, dt_s);
+        let w: Vec<f64> = scale_part.iter().zip(&mean).map(|(v, m)| v / m).collect();
+        // Without noise a straight walk of known velocity has no
+        // fluctuation left (`R` zero): the first estimate's, offset 0.
+        let metric = match cholesky(&log_covariance(&rest, &mean)) {
+            Ok(chol) => Metric::new(chol, &w),
+            Err(_) => {
+                let whole: Vec<Vec<f64>> = rest
+                    .iter()
+                    .enumerate()
+                    .map(|(a, row)| {
+                        row.iter()
+                            .enumerate()
+                            .map(|(b, v)| v + scale_part[a] * scale_part[b])
+                            .collect()
+                    })
+                    .collect();
+                Metric::new(cholesky(&log_covariance(&whole, &mean))?, &vec![0.0; w.len()])
+            }
+        };
+        fit = marquardt(&metric, &t, &log_y, theta, y[0])?;
+        let settled = (fit.theta.gamma - theta.gamma).abs() < 1e-7;
         theta = fit.theta;
         // The covariance's own scale from the data: the fit leaves `ln K`
         // free along the walk's random overall scale (where the split puts
@@ -247,96 +153,70 @@ fn fit_model(d: &Data, model: MsdModel, first_ridge: f64) -> Result<GlsFit, Stri
         // weights, so that the interval would widen the further the
         // estimate strays from 2.
         // Straight motion's noise is then read off the two shortest lags,
-        // not taken from the fit, whose offset may come out near zero and
-        // give a covariance of no noise, which holds the fit where it is.
-        theta_cov = if straight
-            && theta.gamma >= COVARIANCE_GAMMA_MAX - band
-            && 3.0 * fit.cov[2][2].max(0.0).sqrt() <= band
-        {
-            Theta {
-                prefactor: data_prefactor(&d.t, &d.y, theta),
-                gamma: COVARIANCE_GAMMA_MAX,
-                offset: d.straight_noise_m2,
-                tau_s: None,
-            }
-        } else {
-            theta
-        };
+        // `(4 MSD(1) - MSD(2)) / 3` (the power law cancels at gamma 2), not
+        // taken from the fit, whose offset may come out near zero and give
+        // a covariance of no noise, which holds the fit where it is.
+        let band = crate::gamma::MIN_REGIME_BAND;
+        theta_cov =
+            if theta.gamma >= COVARIANCE_GAMMA_MAX - band && 3.0 * fit.cov[2][2].max(0.0).sqrt() <= band {
+                Theta {
+                    prefactor: data_prefactor(&t, &y, theta),
+                    gamma: COVARIANCE_GAMMA_MAX,
+                    offset: ((4.0 * mean_at(1) - mean_at(2)) / 3.0).max(0.0),
+                }
+            } else {
+                theta
+            };
         if settled || iterations == MAX_ITERATIONS {
             break;
         }
     }
-    // An estimate that has not settled is judged by its own covariance, not
-    // by the previous estimate's it was fitted with: a walk with pauses
-    // swung between gamma 3 and 2.006, and the covariance of the one made
-    // the other's misfit (three times the MSD at 30 s) look like a reduced
-    // chi-square of 0.5.
-    if !settled {
-        let metric = metric_at(d, theta_cov, first_ridge)?;
-        fit.chi2 =
-            chi2_at(&metric, d, theta).ok_or_else(|| "the model is not positive at every lag".to_string())?;
-    }
-    let (lo, hi) = (d.range.0, d.range.1);
     if theta.gamma <= GAMMA_MIN + 1e-6 || theta.gamma >= GAMMA_MAX - 1e-6 {
-        return Err(match model {
-            MsdModel::PowerLaw => format!(
-                "gamma ran to the edge of its range ({:.2}): the MSD is not one power law over lags {lo}..{hi} steps \
-                 (a crossover, or stops and goes); give a --lag-range within one regime",
-                theta.gamma
-            ),
-            MsdModel::Crossover => format!("its gamma ran to the edge of its range ({:.2})", theta.gamma),
-        });
+        return Err(degenerate(&format!(
+            "gamma ran to the edge of its range ({:.2}): the MSD is not one power law over lags {}..{} steps \
+             (a crossover, or stops and goes); give a --lag-range within one regime",
+            theta.gamma, range.0, range.1
+        )));
     }
-    if let Some(tau) = theta.tau_s {
-        // Past the longest lag the data show no long-time regime, and its
-        // gamma would be an extrapolation.
-        if tau >= d.t[d.t.len() - 1] || tau.ln() <= d.ln_tau_bounds().0 + 1e-6 {
-            return Err(format!(
-                "its crossover time ({tau:.3} s) is not within lags {:.3}..{:.3} s",
-                d.t[0],
-                d.t[d.t.len() - 1]
-            ));
-        }
-    }
-    let dof = (d.lags.len() - model.parameters()) as f64;
+    let dof = (lags.len() - 3) as f64;
     let p_value = crate::special::chi2_sf(fit.chi2, dof);
     // A fit that misses the data by several of its own standard errors is
     // no estimate, however narrow its interval: a persistent walk's
-    // crossover (ballistic, then bending) fitted by one power law over lags
-    // 1..900 came out gamma 0.07 +- 0.04, its offset a hundred times the
-    // MSD at one step, its reduced chi-square 3000. The p-value is too
-    // strict a test (the covariance is Gaussian and first-order in the
-    // logarithm): refusing p < 0.001 (with negative offsets over half the
-    // first lag's MSD) sent enough of 30 Brownian walks of 10^4 points to
-    // OLS to raise GLS's spread over them from 0.016 to 0.027.
+    // crossover (ballistic, then bending) fitted over lags 1..900 came out
+    // gamma 0.07 +- 0.04, its offset a hundred times the MSD at one step,
+    // its reduced chi-square 3000. The p-value is too strict a test (the
+    // covariance is Gaussian and first-order in the logarithm): refusing
+    // p < 0.001 (with negative offsets over half the first lag's MSD) sent
+    // enough of 30 Brownian walks of 10^4 points to OLS to
+    // raise GLS's spread over them from 0.016 to 0.027.
     if fit.chi2 / dof > MAX_REDUCED_CHI2 {
-        return Err(match model {
-            MsdModel::PowerLaw => format!(
-                "one power law does not describe the MSD over lags {lo}..{hi} steps (reduced chi-square {:.0}, \
-                 p = {p_value:.1e}: a crossover, such as a persistent walk's from ballistic to diffusive); \
-                 give a --lag-range within one regime",
-                fit.chi2 / dof
-            ),
-            MsdModel::Crossover => format!("reduced chi-square {:.0}, p = {p_value:.1e}", fit.chi2 / dof),
-        });
+        return Err(degenerate(&format!(
+            "one power law does not describe the MSD over lags {}..{} steps (reduced chi-square {:.0}, \
+             p = {p_value:.1e}: a crossover, such as a persistent walk's from ballistic to diffusive); \
+             give a --lag-range within one regime",
+            range.0,
+            range.1,
+            fit.chi2 / dof
+        )));
     }
-    let sd = |i: usize| fit.cov[i][i].max(0.0).sqrt();
     Ok(GlsFit {
-        model,
         gamma: theta.gamma,
-        gamma_stderr: sd(2),
+        gamma_stderr: fit.cov[2][2].max(0.0).sqrt(),
         prefactor: theta.prefactor,
         offset_m2: theta.offset,
-        offset_stderr_m2: sd(0) * d.y[0],
-        // `ln tau`'s standard error times tau.
-        tau_s: theta.tau_s,
-        tau_stderr_s: theta.tau_s.map(|tau| sd(3) * tau),
-        power_law_refused: None,
+        offset_stderr_m2: fit.cov[0][0].max(0.0).sqrt() * y[0],
         reduced_chi2: fit.chi2 / dof,
         p_value,
-        lags: d.lags.clone(),
+        lags,
         iterations,
     })
+}
+
+/// `offset + K t^gamma` at each `t`.
+fn model(theta: Theta, t: &[f64]) -> Vec<f64> {
+    t.iter()
+        .map(|&ti| theta.offset + theta.prefactor * ti.powf(theta.gamma))
+        .collect()
 }
 
 /// The covariance of `ln TAMSD` to first order, `C_ij / (m_i m_j)`. The fit
@@ -355,6 +235,14 @@ fn log_covariance(c: &[Vec<f64>], mean: &[f64]) -> Vec<Vec<f64>> {
                 .collect()
         })
         .collect()
+}
+
+/// A fit at fixed weights: the parameters, their covariance (in
+/// `offset / scale`, `ln K`, `gamma`) and the whitened residual sum of squares.
+struct WeightedFit {
+    theta: Theta,
+    cov: [[f64; 3]; 3],
+    chi2: f64,
 }
 
 /// The inner product of the inverse covariance `(R + w w^T)^-1`, `R` the
@@ -403,139 +291,72 @@ impl Metric {
     }
 }
 
-/// The inverse covariance of `ln TAMSD` at the data's lags for the walk
-/// `theta_cov` describes (`R + w w^T`, or the whole covariance where `R`
-/// alone is not positive definite).
-fn metric_at(d: &Data, theta_cov: Theta, first_ridge: f64) -> Result<Metric, String> {
-    let mean: Vec<f64> = d.t.iter().map(|&t| theta_cov.msd(t)).collect();
-    let (rest, scale_part) = ensemble_covariance(d.inputs, &d.lags, &d.below, theta_cov, d.dt_s);
-    let w: Vec<f64> = scale_part.iter().zip(&mean).map(|(v, m)| v / m).collect();
-    // Without noise a straight walk of known velocity has no fluctuation
-    // left (`R` zero): the first estimate's, offset 0.
-    match cholesky(&log_covariance(&rest, &mean), first_ridge) {
-        Ok(chol) => Ok(Metric::new(chol, &w)),
-        Err(_) => {
-            let whole: Vec<Vec<f64>> = rest
-                .iter()
-                .enumerate()
-                .map(|(a, row)| {
-                    row.iter()
-                        .enumerate()
-                        .map(|(b, v)| v + scale_part[a] * scale_part[b])
-                        .collect()
-                })
-                .collect();
-            Ok(Metric::new(
-                cholesky(&log_covariance(&whole, &mean), first_ridge)?,
-                &vec![0.0; w.len()],
-            ))
-        }
-    }
-}
-
-/// The whitened residual sum of squares of `theta` against the data in
-/// `metric`; `None` where the model is not positive at every lag.
-fn chi2_at(metric: &Metric, d: &Data, theta: Theta) -> Option<f64> {
-    let r: Vec<f64> =
-        d.t.iter()
-            .zip(&d.log_y)
-            .map(|(&t, ly)| {
-                let m = theta.msd(t);
-                (m > 0.0).then(|| ly - m.ln())
-            })
-            .collect::<Option<_>>()?;
-    let white = metric.whiten(&r);
-    Some(metric.inner(&white, &white))
-}
-
-/// A fit at fixed weights: the parameters, their covariance (in
-/// `offset / scale`, `ln K`, `gamma` and the crossover's `ln tau`) and the
-/// whitened residual sum of squares.
-struct WeightedFit {
-    theta: Theta,
-    cov: Vec<Vec<f64>>,
-    chi2: f64,
-}
-
-/// Levenberg-Marquardt on `ln MSD(t)` of `model` against the data's `ln y`
-/// in the inverse covariance `metric`, from `start`. Parameters
-/// `offset / y[0]` (so that they are of order one), `ln K` (K stays
-/// positive), `gamma` and, for the crossover, `ln tau`.
-fn marquardt(metric: &Metric, d: &Data, model: MsdModel, start: Theta) -> Result<WeightedFit, String> {
-    let n = model.parameters();
-    let scale = d.y[0];
-    let (ln_tau_min, ln_tau_max) = d.ln_tau_bounds();
-    let to_theta = |p: &[f64]| Theta {
+/// Levenberg-Marquardt on `ln(offset + K t^gamma)` against `log_y` in the
+/// inverse covariance `metric`, from `start`. Parameters `offset / scale` (so that the three are
+/// of order one), `ln K` (K stays positive) and `gamma`.
+fn marquardt(
+    metric: &Metric,
+    t: &[f64],
+    log_y: &[f64],
+    start: Theta,
+    scale: f64,
+) -> Result<WeightedFit, AnalysisError> {
+    let to_theta = |p: [f64; 3]| Theta {
         offset: p[0] * scale,
         prefactor: p[1].exp(),
         gamma: p[2],
-        tau_s: (n == 4).then(|| p[3].exp()),
     };
     // Whitened residuals and Jacobian at p; None where the model is not
-    // positive at every lag or a parameter leaves its range.
-    let evaluate = |p: &[f64]| -> Option<(Vec<f64>, Vec<Vec<f64>>)> {
+    // positive at every lag or gamma leaves its range.
+    let evaluate = |p: [f64; 3]| -> Option<(Vec<f64>, [Vec<f64>; 3])> {
         let th = to_theta(p);
-        if !(GAMMA_MIN..=GAMMA_MAX).contains(&th.gamma)
-            || (n == 4 && !(ln_tau_min..=ln_tau_max).contains(&p[3]))
-        {
+        if !(GAMMA_MIN..=GAMMA_MAX).contains(&th.gamma) {
             return None;
         }
-        let power: Vec<f64> = d.t.iter().map(|&t| th.power_with(t, th.gamma)).collect();
-        let m: Vec<f64> = power.iter().map(|pw| th.offset + pw).collect();
+        let m = model(th, t);
         if m.iter().any(|&v| config::limits::positive(v).is_err()) {
             return None;
         }
-        let r: Vec<f64> = d.log_y.iter().zip(&m).map(|(ly, mi)| ly - mi.ln()).collect();
-        // d ln MSD / d ln K: the power's share of the MSD.
-        let share: Vec<f64> = power.iter().zip(&m).map(|(pw, mi)| pw / mi).collect();
-        // d ln power / d gamma = ln t - ln g(t / tau); d ln power / d ln tau
-        // = -(2 - gamma) d ln g / d ln x.
-        let mut jac = vec![
+        let r: Vec<f64> = log_y.iter().zip(&m).map(|(ly, mi)| ly - mi.ln()).collect();
+        let power: Vec<f64> = t
+            .iter()
+            .zip(&m)
+            .map(|(&ti, mi)| th.prefactor * ti.powf(th.gamma) / mi)
+            .collect();
+        let jac = [
             m.iter().map(|mi| scale / mi).collect::<Vec<f64>>(),
-            share.clone(),
-            share
-                .iter()
-                .zip(&d.t)
-                .map(|(sh, &t)| sh * (t.ln() - th.tau_s.map_or(0.0, |tau| crossover_g(t / tau).ln())))
-                .collect(),
+            power.clone(),
+            power.iter().zip(t).map(|(pw, ti)| pw * ti.ln()).collect(),
         ];
-        if let Some(tau) = th.tau_s {
-            jac.push(
-                share
-                    .iter()
-                    .zip(&d.t)
-                    .map(|(sh, &t)| -sh * (2.0 - th.gamma) * crossover_log_slope(t / tau))
-                    .collect(),
-            );
+        Some((metric.whiten(&r), jac.map(|c| metric.whiten(&c))))
+    };
+    let normal = |jac: &[Vec<f64>; 3]| {
+        let mut n = [[0.0; 3]; 3];
+        for a in 0..3 {
+            for b in 0..3 {
+                n[a][b] = metric.inner(&jac[a], &jac[b]);
+            }
         }
-        Some((metric.whiten(&r), jac.iter().map(|c| metric.whiten(c)).collect()))
+        n
     };
-    let normal = |jac: &[Vec<f64>]| -> Vec<Vec<f64>> {
-        (0..n)
-            .map(|a| (0..n).map(|b| metric.inner(&jac[a], &jac[b])).collect())
-            .collect()
-    };
-    let mut p = vec![start.offset / scale, start.prefactor.ln(), start.gamma];
-    if let Some(tau) = start.tau_s {
-        p.push(tau.ln().clamp(ln_tau_min, ln_tau_max));
-    }
-    let (mut r, mut jac) = evaluate(&p).ok_or_else(|| "the starting model does not fit".to_string())?;
+    let mut p = [start.offset / scale, start.prefactor.ln(), start.gamma];
+    let (mut r, mut jac) = evaluate(p).ok_or_else(|| degenerate("the starting power law does not fit"))?;
     let mut q = metric.inner(&r, &r);
     let mut lambda = 1e-3;
     for _ in 0..200 {
-        let nm = normal(&jac);
+        let n = normal(&jac);
         let g: Vec<f64> = jac.iter().map(|c| metric.inner(c, &r)).collect();
-        let mut damped = nm.clone();
+        let mut damped = n;
         for (a, row) in damped.iter_mut().enumerate() {
-            row[a] += lambda * nm[a][a].max(1e-300);
+            row[a] += lambda * n[a][a].max(1e-300);
         }
-        let Some(inv) = invert(&damped) else {
+        let Some(inv) = invert3(&damped) else {
             lambda *= 10.0;
             continue;
         };
-        let step: Vec<f64> = (0..n).map(|a| (0..n).map(|b| inv[a][b] * g[b]).sum()).collect();
-        let trial: Vec<f64> = p.iter().zip(&step).map(|(x, s)| x + s).collect();
-        match evaluate(&trial) {
+        let step: Vec<f64> = (0..3).map(|a| (0..3).map(|b| inv[a][b] * g[b]).sum()).collect();
+        let trial = [p[0] + step[0], p[1] + step[1], p[2] + step[2]];
+        match evaluate(trial) {
             Some((tr, tj)) if metric.inner(&tr, &tr) <= q => {
                 let qt = metric.inner(&tr, &tr);
                 let small = step[2].abs() < 1e-10 && q - qt <= 1e-14 * q.max(1e-300);
@@ -553,58 +374,32 @@ fn marquardt(metric: &Metric, d: &Data, model: MsdModel, start: Theta) -> Result
             }
         }
     }
-    let cov = invert(&normal(&jac)).ok_or_else(|| "the fit's information matrix is singular".to_string())?;
+    let cov = invert3(&normal(&jac)).ok_or_else(|| degenerate("the fit's information matrix is singular"))?;
     Ok(WeightedFit {
-        theta: to_theta(&p),
+        theta: to_theta(p),
         cov,
         chi2: q,
     })
+}
+
+/// Model parameters.
+#[derive(Debug, Clone, Copy)]
+struct Theta {
+    offset: f64,
+    prefactor: f64,
+    gamma: f64,
 }
 
 fn degenerate(why: &str) -> AnalysisError {
     AnalysisError::param("gamma_method", "gls", format!("the GLS fit failed: {why}"))
 }
 
-/// The crossover's starting point: unweighted fits of `ln MSD` (the identity
-/// as the metric) from `tau` at 16 log-spaced times across the fitted lags
-/// (gamma 1, no offset, `K` meeting the longest lag), the best of them. The
-/// power law's refused fit is no start: it bends its offset against gamma.
-fn start_crossover(d: &Data) -> Result<Theta, String> {
-    let k = d.lags.len();
-    let identity: Vec<Vec<f64>> = (0..k)
-        .map(|i| (0..k).map(|j| if i == j { 1.0 } else { 0.0 }).collect())
-        .collect();
-    let metric = Metric::new(identity, &vec![0.0; k]);
-    let (t0, t1) = (d.t[0], d.t[k - 1]);
-    let mut best: Option<WeightedFit> = None;
-    for j in 0..16 {
-        let tau_s = t0 * (t1 / t0).powf(j as f64 / 15.0);
-        let unit = Theta {
-            offset: 0.0,
-            prefactor: 1.0,
-            gamma: 1.0,
-            tau_s: Some(tau_s),
-        };
-        let start = Theta {
-            prefactor: d.y[k - 1] / unit.power_with(t1, 1.0),
-            ..unit
-        };
-        if let Ok(fit) = marquardt(&metric, d, MsdModel::Crossover, start) {
-            if best.as_ref().is_none_or(|b| fit.chi2 < b.chi2) {
-                best = Some(fit);
-            }
-        }
-    }
-    best.map(|b| b.theta)
-        .ok_or_else(|| "no crossover fits the MSD, even unweighted".to_string())
-}
-
-/// `K` such that the model meets the measured `y` on average in logarithm
-/// (one Newton step from `theta`'s, where the model is positive).
+/// `K` such that `offset + K t^gamma` meets the measured `y` on average in
+/// logarithm (one Newton step from `theta`'s, where the model is positive).
 fn data_prefactor(t: &[f64], y: &[f64], theta: Theta) -> f64 {
     let (mut grad, mut curv) = (0.0, 0.0);
     for (&ti, &yi) in t.iter().zip(y) {
-        let power = theta.power_with(ti, theta.gamma);
+        let power = theta.prefactor * ti.powf(theta.gamma);
         let m = theta.offset + power;
         if m > 0.0 {
             // d ln m / d ln K.
@@ -621,7 +416,7 @@ fn data_prefactor(t: &[f64], y: &[f64], theta: Theta) -> f64 {
 }
 
 /// The starting point: a log-log least-squares line, no offset.
-fn start_from_ols(t: &[f64], y: &[f64]) -> Result<Theta, String> {
+fn start_from_ols(t: &[f64], y: &[f64]) -> Result<Theta, AnalysisError> {
     let pts: Vec<(f64, f64)> = t
         .iter()
         .zip(y)
@@ -629,7 +424,7 @@ fn start_from_ols(t: &[f64], y: &[f64]) -> Result<Theta, String> {
         .map(|(&ti, &yi)| (ti.ln(), yi.ln()))
         .collect();
     if pts.len() < 3 {
-        return Err("the MSD is zero at most fitted lags".into());
+        return Err(degenerate("the MSD is zero at most fitted lags"));
     }
     let k = pts.len() as f64;
     let mx = pts.iter().map(|p| p.0).sum::<f64>() / k;
@@ -641,7 +436,6 @@ fn start_from_ols(t: &[f64], y: &[f64]) -> Result<Theta, String> {
         offset: 0.0,
         prefactor: (my - gamma * mx).exp(),
         gamma,
-        tau_s: None,
     })
 }
 
@@ -650,34 +444,244 @@ fn start_from_ols(t: &[f64], y: &[f64]) -> Result<Theta, String> {
 const GAMMA_MIN: f64 = 0.01;
 const GAMMA_MAX: f64 = 3.0;
 
-/// The ridge the Cholesky factor tries first: a straight walk's noise
-/// (its covariance once the random velocity is split off) is nearly the
-/// same at every lag, the lags' correlation matrix within 1e-12 of
-/// singular, and its information on gamma is in what sets them apart: a
-/// ridge of 1e-12 there made the interval of 10^5-point straight walks
-/// three spreads wide (coverage 100 %) and the estimate three times less
-/// precise than this one (docs/analysis.md, straight motion).
-const SHARP_RIDGE: f64 = 1e-15;
+/// The covariance of the ensemble-mean TAMSD at `lags` as `R + w w^T`, `w
+/// w^T` the part of one group of equally long trajectories' random overall
+/// scale (see [`ScaleSplit`]), `R` the rest: the trajectories are
+/// independent, so it is `sum_i C_i / n^2`, `C_i` depending only on the
+/// trajectory's length. Returns `(R, w)`.
+fn ensemble_covariance(
+    inputs: &[GlsInput],
+    lags: &[usize],
+    below: &[f64],
+    theta: Theta,
+    dt_s: f64,
+) -> (Vec<Vec<f64>>, Vec<f64>) {
+    let k = lags.len();
+    let n = inputs.len() as f64;
+    let mut lengths: Vec<usize> = inputs.iter().map(|i| i.points).collect();
+    lengths.sort_unstable();
+    let mut total = vec![vec![0.0; k]; k];
+    let mut w = vec![0.0; k];
+    let mut i = 0;
+    let structure = Structure::new(below, theta, dt_s, lags);
+    while i < lengths.len() {
+        let len = lengths[i];
+        let same = lengths[i..].iter().take_while(|&&l| l == len).count();
+        let split = ScaleSplit::new(&structure, lags, len);
+        let c = tamsd_covariance(&structure, lags, len, &split);
+        // The first group's scale stays apart (`w`); the others' join `R`
+        // (an ensemble of unequal lengths is rarely of straight walks).
+        let first = i == 0;
+        let share = same as f64 / (n * n);
+        for a in 0..k {
+            for b in 0..k {
+                let scale = if first { 0.0 } else { split.w[a] * split.w[b] };
+                total[a][b] += share * (c[a][b] + scale);
+            }
+            if first {
+                w[a] = share.sqrt() * split.w[a];
+            }
+        }
+        i += same;
+    }
+    (total, w)
+}
 
-/// The first ridge of the retry where the sharp metric refuses the power
-/// law (the first ridge before [`SHARP_RIDGE`] was).
-const COARSE_RIDGE: f64 = 1e-12;
+/// The walk's random overall scale, split from the TAMSD covariance: where
+/// the model's exponent exceeds 1 the increments' covariance `c(u)` keeps,
+/// far from the kinks, a part `kappa(m1, m2) = s(m1) s(m2)` that every pair
+/// of increments of the trajectory shares (for a straight walk, gamma 2,
+/// exactly: its random velocity, `c = K dt^2 m1 m2 / 2` at every `u`). Its
+/// share of `sum_u pairs(u) c(u)^2` is `N1 N2 kappa^2`, so the covariance is
+/// `R + w w^T` with `w(m) = 2 s(m)^2` and `R` summing `c^2 - kappa^2`.
+/// Where gamma is at most 1 nothing is split (`s = 0`).
+struct ScaleSplit {
+    /// `s(m)` at each lag.
+    s: Vec<f64>,
+    /// `w(m) = 2 s(m)^2`.
+    w: Vec<f64>,
+}
+
+impl ScaleSplit {
+    fn new(st: &Structure, lags: &[usize], points: usize) -> ScaleSplit {
+        let g = st.theta.gamma.min(COVARIANCE_GAMMA_MAX);
+        // The leading term of the power law's second difference,
+        // `K dt^g g (g - 1) h1 h2 x^(g - 2) / 4`, at twice the track's
+        // length: below `c` wherever the sums reach (equal at gamma 2).
+        let x = 2.0 * points as f64;
+        let coefficient = if g > 1.0 {
+            0.25 * st.theta.prefactor * st.dt_s.powf(g) * g * (g - 1.0) * x.powf(g - 2.0)
+        } else {
+            0.0
+        };
+        let s: Vec<f64> = lags.iter().map(|&m| m as f64 * coefficient.sqrt()).collect();
+        let w = s.iter().map(|v| 2.0 * v * v).collect();
+        ScaleSplit { s, w }
+    }
+}
+
+/// The largest exponent of the structure function the covariance is
+/// computed for.
+const COVARIANCE_GAMMA_MAX: f64 = 2.0;
+
+/// The structure function of one coordinate, `S(k) = E[(x_{t+k} - x_t)^2]`:
+/// half the 2-D MSD, measured below the fit range, the model from it on.
+struct Structure {
+    table: Vec<f64>,
+    theta: Theta,
+    dt_s: f64,
+}
+
+impl Structure {
+    fn new(below: &[f64], theta: Theta, dt_s: f64, lags: &[usize]) -> Structure {
+        let mut s = Structure {
+            table: vec![],
+            theta,
+            dt_s,
+        };
+        // The plain sums reach lags up to about 7 m; tabulate those.
+        let reach = 8 * lags.last().copied().unwrap_or(0) + 8;
+        s.table = (0..=reach)
+            .map(|k| match k {
+                0 => 0.0,
+                k if k < below.len() => 0.5 * below[k],
+                k => s.model(k),
+            })
+            .collect();
+        s
+    }
+
+    /// The model's half MSD, its exponent at most 2 (no process with
+    /// stationary increments grows faster: past 2 the "covariance" is not
+    /// positive definite). A negative offset (a persistent walk's
+    /// intercept, or an estimate of no noise that came out below zero) is
+    /// not noise, and as a structure function it would be invalid (no
+    /// process has it): the covariance is that of the walk without noise.
+    fn model(&self, k: usize) -> f64 {
+        let t = self.theta;
+        0.5 * (t.offset.max(0.0)
+            + t.prefactor * (k as f64 * self.dt_s).powf(t.gamma.min(COVARIANCE_GAMMA_MAX)))
+    }
+
+    fn at(&self, k: i64) -> f64 {
+        let k = k.unsigned_abs() as usize;
+        match self.table.get(k) {
+            Some(&v) => v,
+            None => self.model(k),
+        }
+    }
+}
+
+/// `Cov(TAMSD(m1), TAMSD(m2))` for one trajectory of `points` points of a
+/// 2-D Gaussian process with independent, identical coordinates and
+/// stationary increments of structure function `s`:
+/// `4 / ((N - m1)(N - m2)) sum_{i, j} c(i - j)^2`, `c` the covariance of one
+/// coordinate's increments over `m1` and `m2`. The double sum is a single sum
+/// over `u = i - j` weighted by how many pairs share it; it is exact where `c`
+/// has its kinks (`|u| <= m1 + m2`) and a trapezoid on a geometric grid beyond,
+/// where `c` is smooth.
+fn tamsd_covariance(s: &Structure, lags: &[usize], points: usize, split: &ScaleSplit) -> Vec<Vec<f64>> {
+    let k = lags.len();
+    let mut c = vec![vec![0.0; k]; k];
+    for a in 0..k {
+        for b in a..k {
+            let v = covariance_entry(s, lags[a], lags[b], points, split.s[a] * split.s[b]);
+            c[a][b] = v;
+            c[b][a] = v;
+        }
+    }
+    c
+}
+
+/// One entry of [`tamsd_covariance`] less its shared scale `4 kappa^2`
+/// (`kappa` 0: the whole entry).
+fn covariance_entry(s: &Structure, m1: usize, m2: usize, points: usize, kappa: f64) -> f64 {
+    let (m1, m2, n) = (m1 as i64, m2 as i64, points as i64);
+    let (n1, n2) = (n - m1, n - m2);
+    // Near the kinks, the plain second difference of the structure function
+    // (measured below the fit range, the model above).
+    let c_near = |u: i64| 0.5 * (s.at(u + m1) + s.at(u - m2) - s.at(u + m1 - m2) - s.at(u));
+    // Far from them, the model's power law alone (the offset's second
+    // difference is zero), by a series that does not cancel: the plain
+    // difference of four values of size u^gamma loses (u / m)^2 of its digits,
+    // and a straight walk's covariance is nearly of rank one, its information
+    // in the last digits.
+    let gamma = s.theta.gamma.min(COVARIANCE_GAMMA_MAX);
+    let scale = 0.25 * s.theta.prefactor * s.dt_s.powf(gamma);
+    let (h1, h2) = (m1 as f64, m2 as f64);
+    let c_far = |u: i64| {
+        let x0 = if u > 0 { u - m2 } else { -u - m1 } as f64;
+        scale * power_second_difference(x0, h1, h2, gamma)
+    };
+    let pairs = |u: i64| (n1.min(n2 + u) - u.max(0)).max(0) as f64;
+    let (lo, hi) = (-(n2 - 1), n1 - 1);
+    // From here on `x0 >= 2 (m1 + m2)`: the series converges as 2^-j.
+    let edge = 3 * (m1 + m2) + 2;
+    // `c^2 - kappa^2` as a product, which keeps its digits where `c` is
+    // nearly `kappa` (a straight walk far from the kinks).
+    let square = |c: f64| (c - kappa) * (c + kappa);
+    let mut sum: f64 = ((-edge).max(lo)..=edge.min(hi))
+        .map(|u| pairs(u) * square(c_near(u)))
+        .sum();
+    let far = |u: i64| pairs(u) * square(c_far(u));
+    if hi > edge {
+        sum += smooth_sum(far, edge + 1, hi);
+    }
+    if -lo > edge {
+        sum += smooth_sum(|u| far(-u), edge + 1, -lo);
+    }
+    4.0 * sum / (n1 as f64 * n2 as f64)
+}
+
+/// `(x + h1 + h2)^g - (x + h1)^g - (x + h2)^g + x^g` for `x >= 2 (h1 + h2)`,
+/// by the binomial series `sum_{j >= 2} C(g, j) x^(g - j) ((h1 + h2)^j - h1^j - h2^j)`,
+/// whose terms shrink at least as 2^-j (exact, two terms, for g = 2).
+fn power_second_difference(x: f64, h1: f64, h2: f64, g: f64) -> f64 {
+    let h12 = h1 + h2;
+    // C(g, j) x^(g - j) by recurrence from j = 1.
+    let mut coef = g * x.powf(g - 1.0);
+    let (mut p12, mut p1, mut p2) = (h12, h1, h2);
+    let mut sum = 0.0;
+    for j in 2..200 {
+        coef *= (g - (j - 1) as f64) / (j as f64 * x);
+        p12 *= h12;
+        p1 *= h1;
+        p2 *= h2;
+        let term = coef * (p12 - p1 - p2);
+        sum += term;
+        if term == 0.0 || term.abs() <= 1e-17 * sum.abs() {
+            break;
+        }
+    }
+    sum
+}
+
+/// `sum_{u=a}^{b} f(u)` for a smooth `f`: trapezoid over integer points
+/// spaced 1/64 of their distance from 0, plus the end corrections, so that
+/// it is exact where the spacing is 1.
+fn smooth_sum(f: impl Fn(i64) -> f64, a: i64, b: i64) -> f64 {
+    let (mut u, mut fu) = (a, f(a));
+    let mut total = 0.5 * fu;
+    while u < b {
+        let next = (u + (u / 64).max(1)).min(b);
+        let fnext = f(next);
+        total += (next - u) as f64 * 0.5 * (fu + fnext);
+        (u, fu) = (next, fnext);
+    }
+    total + 0.5 * fu
+}
 
 /// Lower Cholesky factor of `c`, through its correlation matrix with a tiny
-/// ridge, `first_ridge` or the next larger one that succeeds: neighbouring
-/// lags are nearly collinear, and a straight walk's TAMSD covariance is
-/// nearly of rank one, its variances spanning many decades, so the ridge is
-/// relative to each lag's own variance.
-fn cholesky(c: &[Vec<f64>], first_ridge: f64) -> Result<Vec<Vec<f64>>, String> {
+/// ridge: neighbouring lags are nearly collinear, and a straight walk's
+/// TAMSD covariance is nearly of rank one, its variances spanning many
+/// decades, so the ridge is relative to each lag's own variance.
+fn cholesky(c: &[Vec<f64>]) -> Result<Vec<Vec<f64>>, AnalysisError> {
     let k = c.len();
     let sd: Vec<f64> = (0..k).map(|i| c[i][i].sqrt()).collect();
     if !sd.iter().all(|&s| config::limits::positive(s).is_ok()) {
-        return Err("the MSD's covariance is zero or not finite".into());
+        return Err(degenerate("the MSD's covariance is zero or not finite"));
     }
-    for ridge in [SHARP_RIDGE, COARSE_RIDGE, 1e-9, 1e-6, 1e-4]
-        .into_iter()
-        .filter(|&r| r >= first_ridge)
-    {
+    for ridge in [1e-12, 1e-9, 1e-6, 1e-4] {
         let mut l = vec![vec![0.0; k]; k];
         let mut ok = true;
         'rows: for i in 0..k {
@@ -705,7 +709,7 @@ fn cholesky(c: &[Vec<f64>], first_ridge: f64) -> Result<Vec<Vec<f64>>, String> {
             return Ok(l);
         }
     }
-    Err("the MSD's covariance is not positive definite".into())
+    Err(degenerate("the MSD's covariance is not positive definite"))
 }
 
 /// `L^-1 v` by forward substitution.
@@ -722,38 +726,23 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
-/// The inverse of a small square matrix (the fit's 3 or 4 parameters) by
-/// Gauss-Jordan elimination with partial pivoting; `None` where it is
-/// singular.
-fn invert(m: &[Vec<f64>]) -> Option<Vec<Vec<f64>>> {
-    let n = m.len();
-    let mut a: Vec<Vec<f64>> = m.to_vec();
-    let mut inv: Vec<Vec<f64>> = (0..n)
-        .map(|i| (0..n).map(|j| if i == j { 1.0 } else { 0.0 }).collect())
-        .collect();
-    for col in 0..n {
-        let pivot = (col..n).max_by(|&i, &j| a[i][col].abs().total_cmp(&a[j][col].abs()))?;
-        let pv = a[pivot][col];
-        if !(pv.is_finite() && pv != 0.0) {
-            return None;
-        }
-        a.swap(col, pivot);
-        inv.swap(col, pivot);
-        for j in 0..n {
-            a[col][j] /= pv;
-            inv[col][j] /= pv;
-        }
-        for i in (0..n).filter(|&i| i != col) {
-            let f = a[i][col];
-            if f != 0.0 {
-                for j in 0..n {
-                    a[i][j] -= f * a[col][j];
-                    inv[i][j] -= f * inv[col][j];
-                }
-            }
+fn invert3(m: &[[f64; 3]; 3]) -> Option<[[f64; 3]; 3]> {
+    let cof = |r0: usize, r1: usize, c0: usize, c1: usize| m[r0][c0] * m[r1][c1] - m[r0][c1] * m[r1][c0];
+    let det = m[0][0] * cof(1, 2, 1, 2) - m[0][1] * cof(1, 2, 0, 2) + m[0][2] * cof(1, 2, 0, 1);
+    if !(det.is_finite() && det != 0.0) {
+        return None;
+    }
+    let mut inv = [[0.0; 3]; 3];
+    for (i, row) in inv.iter_mut().enumerate() {
+        for (j, v) in row.iter_mut().enumerate() {
+            // The (j, i) cofactor, signed.
+            let rows: Vec<usize> = (0..3).filter(|&r| r != j).collect();
+            let cols: Vec<usize> = (0..3).filter(|&c| c != i).collect();
+            let minor = cof(rows[0], rows[1], cols[0], cols[1]);
+            *v = if (i + j) % 2 == 0 { minor } else { -minor } / det;
         }
     }
-    inv.iter().flatten().all(|v| v.is_finite()).then_some(inv)
+    Some(inv)
 }
 
 /// The variance of one trajectory's TAMSD at each of `lags` over its square
@@ -766,7 +755,12 @@ pub fn model_ergodicity_breaking(
     points: usize,
     dt_s: f64,
 ) -> Vec<f64> {
-    let s = Structure::new(below, fit.theta(), dt_s, lags);
+    let theta = Theta {
+        offset: fit.offset_m2,
+        prefactor: fit.prefactor,
+        gamma: fit.gamma,
+    };
+    let s = Structure::new(below, theta, dt_s, lags);
     lags.iter()
         .map(|&m| {
             let mean = 2.0 * s.at(m as i64);
@@ -778,6 +772,59 @@ pub fn model_ergodicity_breaking(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Qian et al. (1991): for 1-D Brownian motion without noise,
+    /// `Var(TAMSD(m)) / MSD(m)^2 = (2 m^2 + 1) / (3 m (N - m + 1))`-ish for
+    /// `m << N`: about `4 m / (3 N)` in 1-D, half of that in 2-D. The sum
+    /// here must reproduce it.
+    #[test]
+    fn brownian_tamsd_variance_matches_the_known_formula() {
+        let theta = Theta {
+            offset: 0.0,
+            prefactor: 1.0,
+            gamma: 1.0,
+        };
+        let n = 100_000;
+        let lags = [10usize, 100, 1000];
+        let s = Structure::new(&[0.0], theta, 1.0, &lags);
+        for &m in &lags {
+            let var = covariance_entry(&s, m, m, n, 0.0);
+            let rel = var / (m as f64).powi(2);
+            let want = 2.0 * m as f64 / (3.0 * n as f64);
+            assert!((rel / want - 1.0).abs() < 0.02, "lag {m}: {rel} vs {want}");
+        }
+    }
+
+    /// The geometric-grid sum agrees with the plain sum for fractional
+    /// Brownian motion, where the covariance has a long tail.
+    #[test]
+    fn smooth_sum_matches_the_exact_sum() {
+        let theta = Theta {
+            offset: 1e-3,
+            prefactor: 1.0,
+            gamma: 1.5,
+        };
+        let lags = [3usize, 40];
+        let s = Structure::new(&[0.0, 1.0, 2.0], theta, 1.0, &lags);
+        let f = |u: i64| (u as f64).powf(-0.7);
+        let exact: f64 = (10..=50_000).map(f).sum();
+        assert!((smooth_sum(f, 10, 50_000) / exact - 1.0).abs() < 1e-4);
+        let v = covariance_entry(&s, 3, 40, 20_000, 0.0);
+        assert!(v.is_finite() && v > 0.0);
+    }
+
+    #[test]
+    fn power_series_equals_the_plain_difference() {
+        for g in [0.5, 1.0, 1.5, 2.0, 2.7] {
+            let (x, h1, h2) = (50.0f64, 7.0, 13.0);
+            let plain = (x + h1 + h2).powf(g) - (x + h1).powf(g) - (x + h2).powf(g) + x.powf(g);
+            let series = power_second_difference(x, h1, h2, g);
+            assert!(
+                (series - plain).abs() <= 1e-10 * plain.abs().max(1e-12),
+                "g {g}: {series} vs {plain}"
+            );
+        }
+    }
 
     #[test]
     fn exact_power_law_with_offset_is_recovered() {
@@ -804,46 +851,6 @@ mod tests {
         assert!((fit.gamma - 1.3).abs() < 1e-6, "{fit:?}");
         assert!((fit.offset_m2 - 2e-4).abs() < 1e-6, "{fit:?}");
         assert!(fit.gamma_stderr > 0.0 && fit.gamma_stderr < 0.1, "{fit:?}");
-    }
-
-    /// A persistent walk's exact MSD (Fürth's, the crossover at gamma 1,
-    /// with noise) over lags from one step to seven persistence times: one
-    /// power law is refused, the crossover recovers gamma, `tau` and the
-    /// noise.
-    #[test]
-    fn exact_crossover_is_recovered_where_the_power_law_is_refused() {
-        let (dt, n, tau) = (1.0 / 30.0, 9000, 4.0);
-        let truth = Theta {
-            offset: 1e-8,
-            prefactor: 2.0 * 0.0187f64.powi(2) * tau,
-            gamma: 1.0,
-            tau_s: Some(tau),
-        };
-        let tamsd: Vec<f64> = (0..1000)
-            .map(|k| if k == 0 { 0.0 } else { truth.msd(k as f64 * dt) })
-            .collect();
-        let fit = fit_gls(
-            &[GlsInput {
-                tamsd_by_lag: &tamsd,
-                points: n,
-            }],
-            (1, 900),
-            dt,
-        )
-        .unwrap();
-        assert_eq!(fit.model, MsdModel::Crossover, "{fit:?}");
-        assert!(
-            fit.power_law_refused.as_ref().unwrap().contains("power law"),
-            "{fit:?}"
-        );
-        assert!((fit.gamma - 1.0).abs() < 1e-4, "{fit:?}");
-        assert!((fit.tau_s.unwrap() / tau - 1.0).abs() < 1e-3, "{fit:?}");
-        assert!((fit.offset_m2 / 1e-8 - 1.0).abs() < 1e-3, "{fit:?}");
-        assert!(
-            fit.gamma_stderr > 0.0 && fit.tau_stderr_s.unwrap() > 0.0,
-            "{fit:?}"
-        );
-        assert!((fit.msd_at(2.0) / truth.msd(2.0) - 1.0).abs() < 1e-6);
     }
 
     #[test]

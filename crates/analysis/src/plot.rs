@@ -298,14 +298,7 @@ impl Figure for Msd<'_> {
             let [a, b] = fit.lag_range_s;
             let line = (0..=20)
                 .map(|k| a * (b / a).powf(k as f64 / 20.0))
-                // GLS's own model (its offset, or the crossover's bend).
-                .map(|t| {
-                    let msd = match &fit.gls {
-                        Some(g) => g.msd_at(t),
-                        None => fit.prefactor * t.powf(fit.gamma),
-                    };
-                    (t, msd)
-                });
+                .map(|t| (t, fit.prefactor * t.powf(fit.gamma)));
             let label = format!(
                 "fit {:.3} s – {:.3} s: γ = {:.3} ± {:.3} ({})",
                 a,

@@ -223,22 +223,6 @@ fn gls_interval_covers_the_true_gamma() {
     }
 }
 
-/// Long straight walks with noise (reduced: 40 walks of 10^5 points): the
-/// interval is about 1.96 spreads wide, not the 3 of a metric whose ridge
-/// (1e-12 of the lags' nearly singular correlation) blurred what tells the
-/// lags' noise apart (docs/analysis.md, straight motion).
-#[test]
-fn gls_interval_of_long_straight_walks_is_not_conservative() {
-    let row = run(Walk::Ballistic, 100_000, 40, GammaMethod::Gls, 700);
-    assert!(
-        row.mean_halfwidth > 1.5 * row.sd && row.mean_halfwidth < 2.5 * row.sd,
-        "sd {} against half-width {} ({} of 40 covered)",
-        row.sd,
-        row.mean_halfwidth,
-        row.covered
-    );
-}
-
 /// GLS is at least twice as precise as OLS on long Brownian walks (reduced:
 /// 30 walks of 10^4 points).
 #[test]

@@ -402,15 +402,6 @@ fn write_analysis(
     if let Some(note) = &report.gamma_fit.note {
         eprintln!("walkertrack: {}: gamma: {note}", json_path.display());
     }
-    if let Some(g) = report.gamma_fit.gls.as_ref().filter(|g| g.tau_s.is_some()) {
-        eprintln!(
-            "walkertrack: {}: gamma is the long-time exponent of a crossover from ballistic at tau = {:.3} s \
-             (one power law was refused: {})",
-            json_path.display(),
-            g.tau_s.unwrap_or_default(),
-            g.power_law_refused.as_deref().unwrap_or("")
-        );
-    }
     let mut lines = vec![format!(
         "{}: gamma = {:.3} ± {:.3} (95 % CI {:.3} to {:.3}, {}; {}), {} trajectories, path {:.3} m, {} turns",
         json_path.display(),
