@@ -31,6 +31,7 @@
 //! Cost: one pass back from the seed and one forward from the first frame,
 //! `O(seed)`.
 
+use crate::locate::USUAL_SPEED_M_S;
 use crate::pipeline::{FrameResult, WalkerFlag};
 use crate::reason::Reason;
 
@@ -165,9 +166,6 @@ fn judge_origin(results: &mut [FrameResult], length_m: f64) -> usize {
     forgotten
 }
 
-/// A walker's usual pace, m/s (`locate`'s).
-const USUAL_SPEED_M_S: f64 = 0.04;
-
 /// How far beyond its usual pace an unconfirmed first position may lie from
 /// the next one and still be the origin, body lengths.
 const ORIGIN_TOLERANCE_LENGTHS: f64 = 0.1;
@@ -181,17 +179,6 @@ fn forget(r: &mut FrameResult, reason: Reason) {
     r.judged.flag = WalkerFlag::Missing;
     r.judged.reason = Some(reason);
     r.judged.confidence = 0.0;
-}
-
-/// The mean frame rate of the results' times, frames per second (30 where
-/// there are too few frames to say).
-pub(crate) fn frame_rate(results: &[FrameResult]) -> f64 {
-    match (results.first(), results.last()) {
-        (Some(a), Some(b)) if results.len() > 1 && b.time_s > a.time_s => {
-            (results.len() - 1) as f64 / (b.time_s - a.time_s)
-        }
-        _ => 30.0,
-    }
 }
 
 #[cfg(test)]
@@ -326,6 +313,5 @@ mod tests {
         // it with it; not at 60 fps (0.33 s).
         assert_eq!(judge_lead_in(&mut run(&flags), 21, 30.0, LENGTH_M), 21);
         assert_eq!(judge_lead_in(&mut run(&flags), 21, 60.0, LENGTH_M), 0);
-        assert!((frame_rate(&run(&flags)) - 30.0).abs() < 1e-9);
     }
 }

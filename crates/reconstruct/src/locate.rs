@@ -234,16 +234,13 @@ struct Challenger {
 /// in a row that continue it.
 const CONFIRM_FRAMES: u32 = 3;
 
-/// A motion candidate under this many times `k_noise` is faint (the
-/// judgement's confidence under 0.5).
-const FAINT_STRENGTH: f64 = 1.5;
-
-/// A blob found by its looks with a confidence under this is faint.
+/// A motion candidate or a blob found by its looks with a confidence under
+/// this is faint (a motion under 1.5 `k_noise`; the judgement's bound too).
 const FAINT_CONFIDENCE: f64 = 0.5;
 
 /// A walker's usual pace, for what continues a track, m/s (Atta: 1.7 cm/s,
 /// an isopod 2.9 cm/s); the gate allows `gate_speed_m_s`.
-const USUAL_SPEED_M_S: f64 = 0.04;
+pub(crate) const USUAL_SPEED_M_S: f64 = 0.04;
 
 impl Track {
     fn at(locator: &Locator<'_>, anchor: Anchor) -> Self {
@@ -609,6 +606,7 @@ impl<'a> Locator<'a> {
         };
         if let (Some(c), Some(sigma)) = (chosen, sigma) {
             let area_ok = self.area_fits(c.area_px);
+            let confidence = ((c.strength - k_noise) / k_noise).clamp(0.0, 1.0);
             if area_ok {
                 self.appearance.learn(c.area_px, c.strength * sigma);
             }
@@ -652,7 +650,7 @@ impl<'a> Locator<'a> {
                 }
                 return Ok(Some(Located {
                     position_px: c.position_px,
-                    confidence: ((c.strength - k_noise) / k_noise).clamp(0.0, 1.0),
+                    confidence,
                     axis_rad: Some(c.axis_rad),
                     evidence: Evidence::Motion,
                     area_px: Some(c.area_px),
@@ -678,7 +676,7 @@ impl<'a> Locator<'a> {
                 // trust: the gate keeps growing from the last clear one, so
                 // a track carried on by noise in a floor that hides the
                 // walker ends in a search of the whole frame.
-                let faint = !lost && c.strength < FAINT_STRENGTH * k_noise;
+                let faint = !lost && confidence < FAINT_CONFIDENCE;
                 *track = Track {
                     ground_m: here_m,
                     time_s: if faint { track.time_s } else { time_s },
@@ -689,7 +687,7 @@ impl<'a> Locator<'a> {
             }
             return Ok(Some(Located {
                 position_px: c.position_px,
-                confidence: ((c.strength - k_noise) / k_noise).clamp(0.0, 1.0),
+                confidence,
                 axis_rad: Some(c.axis_rad),
                 evidence: Evidence::Motion,
                 area_px: Some(c.area_px),
@@ -805,7 +803,7 @@ impl<'a> Locator<'a> {
 type Link = (f64, usize, Option<(usize, usize)>);
 
 /// Frames per second from the frame times (the median interval).
-fn frame_rate(times_s: &[f64]) -> f64 {
+pub(crate) fn frame_rate(times_s: &[f64]) -> f64 {
     let mut steps: Vec<f64> = times_s
         .windows(2)
         .map(|w| w[1] - w[0])

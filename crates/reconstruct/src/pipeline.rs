@@ -30,8 +30,8 @@ pub use crate::frame_result::{FrameResult, Judgement, Measurement, Truth, Walker
 use crate::frames::FrameStore;
 use crate::fusion::{fuse, FusedPose, FusionParams, VisualStep};
 use crate::judge::{judge_brief, judge_fading, judge_size, judge_speed, judge_template, SizeKind, Sizes};
-use crate::lead_in::{self, judge_lead_in};
-use crate::locate::{locate, Anchor, Evidence, LocateInput, Located};
+use crate::lead_in::judge_lead_in;
+use crate::locate::{self, locate, Anchor, Evidence, LocateInput, Located};
 use crate::metrics::{camera_errors, path_length, walker_errors, CameraErrors, WalkerErrors};
 use crate::motion::{self, LevelImage, Polarity};
 use crate::reason::Reason;
@@ -609,7 +609,7 @@ pub fn reconstruct_with(
     judge_fading(&mut results, &sizes);
     judge_template(&mut results, &sizes, params.detection.min_template_score);
     judge_speed(&mut results, params.detection.max_speed_m_s);
-    let fps = lead_in::frame_rate(&results);
+    let fps = locate::frame_rate(&times);
     judge_brief(&mut results, fps);
     let length_m = located.length_px * camera_model.m_per_px;
     if judge_lead_in(&mut results, located.seed_position, fps, length_m) > 0 {
